@@ -1,0 +1,169 @@
+"""Writing to USD at the edges: Sdf-level spec authoring, stage metadata and atomic saves.
+
+Commands author through the Sdf API on one layer (the stage's edit target), inside
+``Sdf.ChangeBlock`` where they write many specs, so the journal (:mod:`usd_artbody.commands.
+journal`) sees exactly which specs a command touched. Reads go through the composed Usd API.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from pxr import Sdf, Usd, UsdGeom
+
+from usd_artbody.errors import ArtBodyError, InputError
+
+XFORM_OP_ORDER = "xformOpOrder"
+
+
+def prim_spec(layer: Sdf.Layer, path: Sdf.Path | str, type_name: str | None = None) -> Sdf.PrimSpec:
+    """The prim spec at *path* in *layer*, created (``def``) when missing."""
+    path = Sdf.Path(path)
+    spec = layer.GetPrimAtPath(path)
+    if spec is None:
+        spec = Sdf.CreatePrimInLayer(layer, path)
+        spec.specifier = Sdf.SpecifierDef
+        if type_name:
+            spec.typeName = type_name
+    elif type_name and not spec.typeName:
+        spec.typeName = type_name
+    return spec
+
+
+def set_attr(
+    layer: Sdf.Layer,
+    prim_path: Sdf.Path | str,
+    name: str,
+    type_name: Sdf.ValueTypeName,
+    value: Any,
+    time: float | None = None,
+    uniform: bool = False,
+    custom: bool = False,
+) -> Sdf.AttributeSpec:
+    """Author an attribute value (default or a time sample) on *layer*, creating its spec."""
+    spec = prim_spec(layer, prim_path)
+    attr = spec.attributes.get(name)
+    if attr is None:
+        variability = Sdf.VariabilityUniform if uniform else Sdf.VariabilityVarying
+        attr = Sdf.AttributeSpec(spec, name, type_name, variability, custom)
+    if time is None:
+        attr.default = value
+    else:
+        layer.SetTimeSample(attr.path, float(time), value)
+    return attr
+
+
+def clear_time_samples(layer: Sdf.Layer, attr_path: Sdf.Path | str) -> None:
+    """Remove every time sample of an attribute spec (keeping its default)."""
+    attr_path = Sdf.Path(attr_path)
+    for t in layer.ListTimeSamplesForPath(attr_path):
+        layer.EraseTimeSample(attr_path, t)
+
+
+def prepend_api_schema(spec: Sdf.PrimSpec, schema: str) -> None:
+    """Add *schema* to the prim spec's ``apiSchemas`` (prepended list op)."""
+    op = spec.GetInfo("apiSchemas") if spec.HasInfo("apiSchemas") else Sdf.TokenListOp()
+    items = list(op.prependedItems)
+    if schema not in items and schema not in op.explicitItems:
+        items.append(schema)
+        op.prependedItems = items
+        spec.SetInfo("apiSchemas", op)
+
+
+def has_api(prim: Usd.Prim, schema: str) -> bool:
+    """Whether *prim* has the applied API *schema*, with or without the schema plugin."""
+    if schema in prim.GetAppliedSchemas():
+        return True
+    op = prim.GetMetadata("apiSchemas")
+    return op is not None and schema in op.GetAddedOrExplicitItems()
+
+
+def set_stage_metadata(
+    stage: Usd.Stage,
+    *,
+    default_prim: str | None = None,
+    up_axis: str | None = None,
+    meters_per_unit: float | None = None,
+    time_codes_per_second: float | None = None,
+    start: float | None = None,
+    end: float | None = None,
+) -> None:
+    """Set the stage metadata pipelines expect (only what is given)."""
+    if default_prim is not None:
+        stage.GetRootLayer().defaultPrim = default_prim
+    if up_axis is not None:
+        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y if up_axis == "Y" else UsdGeom.Tokens.z)
+    if meters_per_unit is not None:
+        UsdGeom.SetStageMetersPerUnit(stage, float(meters_per_unit))
+    if time_codes_per_second is not None:
+        stage.SetTimeCodesPerSecond(float(time_codes_per_second))
+        stage.SetFramesPerSecond(float(time_codes_per_second))
+    if start is not None:
+        stage.SetStartTimeCode(float(start))
+    if end is not None:
+        stage.SetEndTimeCode(float(end))
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path beside *path*; on success rename it over *path*.
+
+    The temporary file keeps *path*'s extension so USD picks the same file format. On any
+    error the temporary file is removed and *path* is left as it was.
+    """
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError("the output folder does not exist", str(target))
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=str(folder)
+    )
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.replace(tmp_path, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp_path.unlink()
+        raise
+
+
+def save_layer(layer: Sdf.Layer, path: str | os.PathLike[str]) -> Path:
+    """Export *layer* to *path* atomically (temporary file in the same folder, then rename)."""
+    target = Path(path)
+    if target.suffix.lower() not in (".usda", ".usdc", ".usd"):
+        raise ArtBodyError(f"{target}: output must be .usda, .usdc or .usd")
+    with atomic_output(target) as tmp:
+        if not layer.Export(str(tmp)):
+            raise ArtBodyError(f"{target}: USD could not write the layer")
+    return target
+
+
+def usd_error_text(exc: BaseException) -> str:
+    """The human part of a pxr error ("... at line N in file F : 'what'") on one line."""
+    lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+    for ln in lines:
+        if " : " in ln:
+            return ln.rsplit(" : ", 1)[1].strip().strip("'")
+    return lines[0] if lines else "unknown error"
+
+
+def open_stage(path: str | os.PathLike[str]) -> Usd.Stage:
+    """Open a stage for editing, with a clear error naming the file when it cannot be read."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("no such file", str(p))
+    try:
+        stage = Usd.Stage.Open(str(p), Usd.Stage.LoadAll)
+    except Exception as exc:  # pxr raises Tf.ErrorException with a multi-line text
+        detail = usd_error_text(exc)
+        raise InputError(f"USD cannot open it ({detail})", str(p)) from None
+    if stage is None:
+        raise InputError("USD cannot open it", str(p))
+    return stage

@@ -1,0 +1,399 @@
+"""Commands that build and edit the joint tree and pose it (the paper's modelling module).
+
+Every command names joints by reference (unique name, prim path or ``#id``), resolves them
+when it runs, touches the specs it changes (for the journal) and writes through Sdf.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pxr import Gf, Sdf, UsdGeom, Vt
+
+from usd_artbody import joint_types as jt
+from usd_artbody import schema as S
+from usd_artbody.authoring import clear_time_samples, set_attr
+from usd_artbody.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
+from usd_artbody.commands.registry import Param, Result, command
+from usd_artbody.errors import CommandError, StageError
+from usd_artbody.rotations import euler_to_quat, matrix_to_quat, quat_conj, quat_mul, quat_rotate
+from usd_artbody.skeleton_spec import TEMPLATES, build_body, load_skeleton_file, load_template
+
+_VT = Sdf.ValueTypeNames
+_JOINT = Param("joint", "joint", "the joint: a unique name, a prim path or #ID", positional=True,
+               required=True, metavar="JOINT")
+
+
+def _world(prim) -> np.ndarray:
+    """Local-to-world matrix (column convention) of a prim at the default time."""
+    return np.array(UsdGeom.XformCache().GetLocalToWorldTransform(prim), dtype=np.float64).T
+
+
+def _body(ctx) -> Body:
+    return ctx.body
+
+
+def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
+    pairs = [tuple(p) for p in limits]
+    return [float(a) for a, _ in pairs], [float(b) for _, b in pairs]
+
+
+# -- new body ---------------------------------------------------------------------------------
+@command(
+    "new-body",
+    "create the articulated body on the stage, from a template or a skeleton file",
+    [
+        Param("template", "choice", "built-in skeleton", choices=TEMPLATES),
+        Param("from_file", "path", "an artbody-skeleton JSON file", metavar="SKELETON_FILE"),
+        Param("name", "name", "body prim name (default: the skeleton's)"),
+    ],
+    group="Joints",
+)
+def new_body(ctx, template: str | None, from_file: str | None, name: str | None) -> Result:
+    if template and from_file:
+        raise CommandError("new-body: give --template or --from, not both")
+    spec = load_skeleton_file(from_file) if from_file else load_template(template or "human20")
+    ctx.touch(Sdf.Path.absoluteRootPath)
+    ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
+    body = build_body(ctx.stage, spec, name)
+    return Result(
+        f"created body {body.path} with {len(spec.joints)} joints",
+        {"body": str(body.path), "joints": len(spec.joints)},
+    )
+
+
+# -- add / delete / rename / reparent -------------------------------------------------------------------
+@command(
+    "add-joint",
+    "add a joint under a parent joint",
+    [
+        Param("parent", "joint", "parent joint (omit: directly under the body)", metavar="JOINT"),
+        Param("name", "name", "name of the new joint", required=True),
+        Param("type", "choice", "joint type", default="ball", choices=jt.JOINT_TYPES),
+        Param("axis", "choice", "axis of 1- and 2-axis joints", default="X", choices=S.AXES),
+        Param("rotation_order", "choice", "rotation order of ball/free joints", default="XYZ",
+              choices=S.ROTATION_ORDERS),
+        Param("at", "vec3", "place the joint at this world position"),
+        Param("offset", "vec3", "place it at this offset in the parent's frame "
+              "(default: the end of the parent's link)"),
+        Param("limits", "limits", "limits per DOF, MIN:MAX each (degrees / stage units)"),
+        Param("link_length", "float", "link length along the joint's +X", default=0.0),
+    ],
+)
+def add_joint(ctx, parent, name, type, axis, rotation_order, at, offset, limits, link_length):
+    body = _body(ctx)
+    if at is not None and offset is not None:
+        raise CommandError("add-joint: give --at or --offset, not both")
+    pj = body.joint(parent) if parent is not None else None
+    parent_prim = pj.prim if pj is not None else body.prim
+    if at is not None:
+        inv = np.linalg.inv(_world(parent_prim))
+        rest_t = (inv @ np.array([*at, 1.0]))[:3]
+    elif offset is not None:
+        rest_t = np.asarray(offset, dtype=np.float64)
+    else:
+        rest_t = np.array([pj.link_length if pj is not None else 0.0, 0.0, 0.0])
+    lim = _limits_arrays(limits) if limits else None
+    path = parent_prim.GetPath().AppendChild(str(name))
+    ctx.touch(parent_prim.GetPath())
+    ctx.touch(path, deep=True)
+    if parent_prim != body.prim:
+        ctx.touch(body.path)
+    j = body.add_joint(
+        pj, name, joint_type=type, axis=axis, rotation_order=rotation_order,
+        rest_translate=rest_t, link_length=float(link_length), limits=lim,
+    )
+    return Result(f"added joint #{j.id} {j.path}", {"id": j.id, "path": str(j.path)})
+
+
+@command("delete", "delete a joint and everything below it", [_JOINT])
+def delete(ctx, joint) -> Result:
+    body = _body(ctx)
+    j = body.joint(joint)
+    ids = [j.id] + [d.id for d in _descendants(j)]
+    path = j.path
+    ctx.touch(path.GetParentPath())
+    ctx.touch(path, deep=True)
+    parent_spec = ctx.layer.GetPrimAtPath(path.GetParentPath())
+    if parent_spec is None or path.name not in parent_spec.nameChildren:
+        raise CommandError(f"delete: {path} is not defined in the edit layer")
+    del parent_spec.nameChildren[path.name]
+    return Result(f"deleted {path} (ids {', '.join(f'#{i}' for i in ids)})", {"ids": ids})
+
+
+def _descendants(j: Joint) -> list[Joint]:
+    out: list[Joint] = []
+    stack = list(j.children)
+    while stack:
+        c = stack.pop(0)
+        out.append(c)
+        stack.extend(c.children)
+    return out
+
+
+def _move(ctx, src: Sdf.Path, dst: Sdf.Path) -> None:
+    edit = Sdf.BatchNamespaceEdit()
+    edit.Add(src, dst)
+    if not ctx.layer.GetPrimAtPath(src) or not ctx.layer.Apply(edit):
+        raise CommandError(f"cannot move {src} to {dst} in the edit layer")
+
+
+@command(
+    "rename",
+    "rename a joint (its id stays)",
+    [_JOINT, Param("new_name", "name", "the new name", positional=True, required=True,
+                   metavar="NEWNAME")],
+)
+def rename(ctx, joint, new_name) -> Result:
+    body = _body(ctx)
+    j = body.joint(joint)
+    if not Sdf.Path.IsValidIdentifier(str(new_name)):
+        raise CommandError(f"rename: {new_name!r} is not a valid joint name")
+    if new_name == j.name:
+        return Result(f"{j.path} is already called {new_name}")
+    if any(o.name == new_name for o in body.iter_joints()):
+        raise CommandError(f"rename: a joint named {new_name!r} already exists")
+    dst = j.path.GetParentPath().AppendChild(str(new_name))
+    if ctx.stage.GetPrimAtPath(dst):
+        raise CommandError(f"rename: a prim {dst} already exists")
+    src, jid = j.path, j.id
+    ctx.touch(src.GetParentPath())
+    ctx.touch(src, deep=True)
+    ctx.touch(dst, deep=True)
+    _move(ctx, src, dst)
+    return Result(f"renamed #{jid} {src} -> {dst}", {"id": jid, "path": str(dst)})
+
+
+def _rebase_ops(ctx, path: Sdf.Path, old_q, old_t, new_q, new_t) -> None:
+    """Re-express a joint's authored translate/orient (default and samples) on a new rest."""
+    layer = ctx.layer
+    spec = layer.GetPrimAtPath(path)
+    rot = quat_mul(new_q, quat_conj(old_q))
+    tr = spec.attributes.get(TRANSLATE_OP)
+    ori = spec.attributes.get(ORIENT_OP)
+
+    def fix_t(v):
+        d = quat_rotate(quat_conj(old_q), np.array(v, dtype=np.float64) - old_t)
+        return Gf.Vec3d(*map(float, new_t + quat_rotate(new_q, d)))
+
+    def fix_q(v):
+        return quatf(quat_mul(rot, quat_array(v)))
+
+    for attr, fix in ((tr, fix_t), (ori, fix_q)):
+        if attr is None:
+            continue
+        if attr.default is not None:
+            attr.default = fix(attr.default)
+        for t in layer.ListTimeSamplesForPath(attr.path):
+            layer.SetTimeSample(attr.path, t, fix(layer.QueryTimeSample(attr.path, t)))
+
+
+@command(
+    "reparent",
+    "move a joint (and its subtree) under another parent, keeping its rest place in the world",
+    [_JOINT, Param("parent", "joint", "the new parent joint, or / for the body itself",
+                   positional=True, required=True, metavar="PARENT")],
+)
+def reparent(ctx, joint, parent) -> Result:
+    body = _body(ctx)
+    j = body.joint(joint)
+    if str(parent) in ("/", str(body.path)):
+        new_parent_prim, new_parent = body.prim, None
+    else:
+        new_parent = body.joint(parent)
+        new_parent_prim = new_parent.prim
+        if new_parent == j or new_parent.path.HasPrefix(j.path):
+            raise CommandError(
+                f"reparent: {new_parent.name} (#{new_parent.id}) is {j.name} (#{j.id}) or "
+                "below it: that would make a cycle"
+            )
+    if j.prim.GetParent() == new_parent_prim:
+        return Result(f"{j.path} is already under {new_parent_prim.GetPath()}")
+    dst = new_parent_prim.GetPath().AppendChild(j.name)
+    if ctx.stage.GetPrimAtPath(dst):
+        raise CommandError(f"reparent: a prim {dst} already exists")
+    # Rest frames in body space, before the move.
+    from usd_artbody.rig import Rig
+
+    rig = Rig.from_body(body)
+    rq, rt = rig.rest_body_space()
+    i = rig.paths.index(str(j.path))
+    if new_parent is None:
+        pq, pt = np.array([1.0, 0, 0, 0]), np.zeros(3)
+    else:
+        k = rig.paths.index(str(new_parent.path))
+        pq, pt = rq[k], rt[k]
+    new_rest_q = quat_mul(quat_conj(pq), rq[i])
+    new_rest_t = quat_rotate(quat_conj(pq), rt[i] - pt)
+    old_rest_q, old_rest_t = j.rest_orient, j.rest_translate
+    src, jid = j.path, j.id
+    ctx.touch(src.GetParentPath())
+    ctx.touch(new_parent_prim.GetPath())
+    ctx.touch(src, deep=True)
+    ctx.touch(dst, deep=True)
+    with Sdf.ChangeBlock():
+        _move(ctx, src, dst)
+        layer = ctx.layer
+        set_attr(layer, dst, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, new_rest_t)))
+        set_attr(layer, dst, S.REST_ORIENT, _VT.Quatf, quatf(new_rest_q))
+        _rebase_ops(ctx, dst, old_rest_q, old_rest_t, new_rest_q, new_rest_t)
+    return Result(f"moved #{jid} {src} -> {dst}", {"id": jid, "path": str(dst)})
+
+
+# -- set properties ------------------------------------------------------------------------------------
+@command(
+    "set",
+    "change a joint's type, axis, rotation order, limits or link length",
+    [
+        _JOINT,
+        Param("type", "choice", "joint type (resets the joint's pose)", choices=jt.JOINT_TYPES),
+        Param("axis", "choice", "axis of 1- and 2-axis joints (resets the pose)", choices=S.AXES),
+        Param("rotation_order", "choice", "rotation order of ball/free joints (resets the pose)",
+              choices=S.ROTATION_ORDERS),
+        Param("limits", "limits", "limits per DOF, MIN:MAX each (degrees / stage units)"),
+        Param("no_limits", "bool", "remove the joint's limits"),
+        Param("link_length", "float", "link length along the joint's +X"),
+    ],
+)
+def set_joint(ctx, joint, type, axis, rotation_order, limits, no_limits, link_length) -> Result:
+    body = _body(ctx)
+    j = body.joint(joint)
+    if limits and no_limits:
+        raise CommandError("set: give --limits or --no-limits, not both")
+    new_type = type or j.joint_type
+    new_axis = axis or j.axis
+    new_order = rotation_order or j.rotation_order
+    jt.dofs_of(new_type, new_axis)
+    reset = (new_type, new_axis, new_order) != (j.joint_type, j.axis, j.rotation_order)
+    lo, hi = j.limits
+    if no_limits or (reset and jt.dof_count(new_type) != jt.dof_count(j.joint_type)):
+        lo, hi = np.zeros(0), np.zeros(0)
+    if limits:
+        lo, hi = (np.array(a) for a in _limits_arrays(limits))
+    lo, hi = jt.check_limits(new_type, lo, hi, f"set {j.name}")
+    if link_length is not None and (not np.isfinite(link_length) or link_length < 0):
+        raise CommandError(f"set: link length must be a number >= 0, got {link_length}")
+    ctx.touch(j.path)
+    layer = ctx.layer
+    path = j.path
+    changed = []
+    clamped = 0
+    with Sdf.ChangeBlock():
+        if type:
+            set_attr(layer, path, S.JOINT_TYPE, _VT.Token, new_type, uniform=True)
+        if axis:
+            set_attr(layer, path, S.AXIS, _VT.Token, new_axis, uniform=True)
+        if rotation_order:
+            set_attr(layer, path, S.ROTATION_ORDER, _VT.Token, new_order, uniform=True)
+        set_attr(layer, path, S.LIMITS_MIN, _VT.FloatArray, Vt.FloatArray(list(lo)))
+        set_attr(layer, path, S.LIMITS_MAX, _VT.FloatArray, Vt.FloatArray(list(hi)))
+        if link_length is not None:
+            set_attr(layer, path, S.LINK_LENGTH, _VT.Float, float(link_length))
+            changed.append("link length")
+    if reset:
+        _reset_pose(ctx, j)
+        changed.append("type/axis (pose reset to rest)")
+    elif limits:
+        clamped = _clamp_authored_pose(ctx, body.joint(path.pathString))
+    if limits or no_limits:
+        changed.append("limits")
+    msg = f"set {', '.join(changed) or 'nothing'} on #{j.id} {j.name}"
+    if clamped:
+        msg += f"; {clamped} pose value(s) clamped into the new limits"
+    return Result(msg, {"id": j.id, "clamped": clamped})
+
+
+def _reset_pose(ctx, j: Joint) -> None:
+    layer = ctx.layer
+    with Sdf.ChangeBlock():
+        for op in (TRANSLATE_OP, ORIENT_OP):
+            clear_time_samples(layer, j.path.AppendProperty(op))
+    from usd_artbody.body import write_local
+
+    write_local(layer, j.path, j.rest_orient, j.rest_translate)
+
+
+def _clamp_authored_pose(ctx, j: Joint) -> int:
+    """Clamp the joint's authored pose (default and every time sample) into its limits."""
+    lo, hi = j.limits
+    if lo.size == 0:
+        return 0
+    layer = ctx.layer
+    spec = layer.GetPrimAtPath(j.path)
+    times: set[float] = set()
+    for op in (TRANSLATE_OP, ORIENT_OP):
+        a = spec.attributes.get(op) if spec else None
+        if a is not None:
+            times.update(layer.ListTimeSamplesForPath(a.path))
+    count = 0
+    for t in [None, *sorted(times)]:
+        v = j.dof_values(t)
+        c = np.clip(v, lo, hi)
+        n = int(np.sum(np.abs(c - v) > 1e-6))
+        if n:
+            count += n
+            j.set_dof_values(c, t, layer=layer)
+    return count
+
+
+@command(
+    "set-root",
+    "set the whole body's position, rotation and scale (the paper's ObjRoot)",
+    [
+        Param("translate", "vec3", "position of the body"),
+        Param("rotate", "vec3", "rotation, degrees about X, Y, Z (applied in that order)"),
+        Param("scale", "floats", "uniform scale, or X Y Z scale", metavar="S"),
+    ],
+)
+def set_root(ctx, translate, rotate, scale) -> Result:
+    body = _body(ctx)
+    if scale is not None and len(scale) not in (0, 1, 3):
+        raise CommandError("set-root: --scale takes one value or three")
+    if scale and any(not np.isfinite(s) or s == 0 for s in scale):
+        raise CommandError("set-root: scale must be finite and non-zero")
+    for v in (translate, rotate):
+        if v is not None and not np.all(np.isfinite(v)):
+            raise CommandError("set-root: values must be finite")
+    ctx.touch(body.path)
+    layer = ctx.layer
+    with Sdf.ChangeBlock():
+        if translate is not None:
+            set_attr(layer, body.path, TRANSLATE_OP, _VT.Double3, Gf.Vec3d(*map(float, translate)))
+        if rotate is not None:
+            set_attr(layer, body.path, ORIENT_OP, _VT.Quatf, quatf(euler_to_quat(rotate, "XYZ")))
+        if scale:
+            s = [scale[0]] * 3 if len(scale) == 1 else scale
+            set_attr(layer, body.path, SCALE_OP, _VT.Float3, Gf.Vec3f(*map(float, s)))
+        set_attr(
+            layer, body.path, "xformOpOrder", _VT.TokenArray,
+            Vt.TokenArray([TRANSLATE_OP, ORIENT_OP, SCALE_OP]), uniform=True,
+        )
+    return Result(f"set the root transform of {body.path}")
+
+
+# -- pose ------------------------------------------------------------------------------------------------
+@command(
+    "pose",
+    "pose a joint: one value per DOF (degrees / stage units), clamped to its limits",
+    [
+        _JOINT,
+        Param("values", "floats", "one value per DOF, in DOF order", positional=True,
+              required=True, metavar="VALUE"),
+        Param("time", "float", "time code to key (default: the default value)", metavar="T"),
+        Param("strict", "bool", "fail instead of clamping values outside the limits"),
+    ],
+    group="Pose",
+)
+def pose(ctx, joint, values, time, strict) -> Result:
+    body = _body(ctx)
+    j = body.joint(joint)
+    want = np.asarray(values, dtype=np.float64)
+    ctx.touch(j.path)
+    got = j.set_dof_values(want, time, "raise" if strict else "clamp", layer=ctx.layer)
+    names = [d.name for d in j.dofs]
+    text = " ".join(f"{n}={v:g}" for n, v in zip(names, got, strict=True))
+    msg = f"posed #{j.id} {j.name}: {text}" + ("" if time is None else f" at time {time:g}")
+    if want.size == got.size and np.any(np.abs(want - got) > 1e-9):
+        msg += " (clamped to limits)"
+    return Result(msg, {"id": j.id, "values": got.tolist()})

@@ -1,0 +1,213 @@
+"""Multi-level undo/redo as a journal of the Sdf specs each command touched.
+
+Before a command edits a spec it *touches* it: the journal copies the spec as it is into an
+anonymous layer (``Sdf.CopySpec``). When the command ends, the journal copies the same specs
+again, as they are after it. Undo writes the "before" copies back, redo the "after" copies;
+nothing else in the layer is read or written, so the cost is the size of what the command
+changed, not the size of the stage.
+
+Two kinds of touch:
+
+- **deep** (``touch(path, deep=True)``): the prim and its whole subtree, for prims a command
+  creates, deletes or moves (restoring removes what is there and copies the subtree back);
+- **shallow** (the default): the prim's own fields and properties (values and time samples)
+  and the order of its children, for prims a command changes in place or whose children it
+  adds or removes. ``Sdf.Path.absoluteRootPath`` shallowly is the layer's metadata
+  (defaultPrim, upAxis, time codes...) and the order of its root prims.
+
+Because joints are named by id and resolved to prim paths when a command runs (the paper's
+ObjIdPath), "change a node, delete it, undo, undo" finds the node again: the undo puts back
+the same specs, id included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pxr import Sdf
+
+_CHILD_FIELDS = {"primChildren", "properties"}
+
+
+def _spec(layer: Sdf.Layer, path: Sdf.Path):
+    if path == Sdf.Path.absoluteRootPath:
+        return layer.pseudoRoot
+    return layer.GetPrimAtPath(path)
+
+
+@dataclass
+class Snapshot:
+    """A copy of one touched spec (deep: subtree; shallow: own fields, properties, order)."""
+
+    path: Sdf.Path
+    deep: bool
+    exists: bool
+    store: Sdf.Layer | None = None
+    info: dict = field(default_factory=dict)
+    children: list[str] = field(default_factory=list)
+    properties: list[str] = field(default_factory=list)
+
+    @classmethod
+    def take(cls, layer: Sdf.Layer, path: Sdf.Path, deep: bool) -> Snapshot:
+        spec = _spec(layer, path)
+        snap = cls(path, deep, spec is not None)
+        if spec is None:
+            return snap
+        snap.store = Sdf.Layer.CreateAnonymous(".usda")
+        holder = path.GetParentPath() if deep else path
+        if holder != Sdf.Path.absoluteRootPath:
+            Sdf.CreatePrimInLayer(snap.store, holder)
+        if deep:
+            if not Sdf.CopySpec(layer, path, snap.store, path):
+                raise RuntimeError(f"journal: cannot copy {path}")
+            return snap
+        snap.info = {k: spec.GetInfo(k) for k in spec.ListInfoKeys() if k not in _CHILD_FIELDS}
+        snap.children = [c.name for c in spec.nameChildren]
+        if path != Sdf.Path.absoluteRootPath:
+            for prop in spec.properties:
+                snap.properties.append(prop.name)
+                Sdf.CopySpec(layer, prop.path, snap.store, prop.path)
+        return snap
+
+    def restore(self, layer: Sdf.Layer) -> None:
+        """Make the spec in *layer* what it was when the snapshot was taken."""
+        if self.deep:
+            self._restore_deep(layer)
+        else:
+            self._restore_shallow(layer)
+
+    def _restore_deep(self, layer: Sdf.Layer) -> None:
+        current = layer.GetPrimAtPath(self.path)
+        if current is not None:
+            parent = _spec(layer, self.path.GetParentPath())
+            del parent.nameChildren[self.path.name]
+        if self.exists:
+            parent_path = self.path.GetParentPath()
+            if parent_path != Sdf.Path.absoluteRootPath and layer.GetPrimAtPath(parent_path) is None:
+                Sdf.CreatePrimInLayer(layer, parent_path)
+            if not Sdf.CopySpec(self.store, self.path, layer, self.path):
+                raise RuntimeError(f"journal: cannot restore {self.path}")
+
+    def _restore_shallow(self, layer: Sdf.Layer) -> None:
+        spec = _spec(layer, self.path)
+        if spec is None:
+            if not self.exists:
+                return
+            spec = Sdf.CreatePrimInLayer(layer, self.path)
+        elif not self.exists:
+            # A shallow touch of a prim that did not exist: remove what the command made.
+            parent = _spec(layer, self.path.GetParentPath())
+            del parent.nameChildren[self.path.name]
+            return
+        for k in spec.ListInfoKeys():
+            if k not in _CHILD_FIELDS and k not in self.info:
+                spec.ClearInfo(k)
+        for k, v in self.info.items():
+            if not spec.HasInfo(k) or spec.GetInfo(k) != v:
+                spec.SetInfo(k, v)
+        if self.path != Sdf.Path.absoluteRootPath:
+            for prop in list(spec.properties):
+                spec.RemoveProperty(prop)
+            for name in self.properties:
+                prop_path = self.path.AppendProperty(name)
+                Sdf.CopySpec(self.store, prop_path, layer, prop_path)
+        _reorder_children(layer, spec, self.children)
+
+
+def _reorder_children(layer: Sdf.Layer, spec, order: list[str]) -> None:
+    """Put the children of *spec* in *order* (names not in *order* keep their place after)."""
+    current = [c.name for c in spec.nameChildren]
+    wanted = [n for n in order if n in current] + [n for n in current if n not in order]
+    if current == wanted:
+        return
+    # Moving a prim away and back appends it: do that for every child from the first mismatch.
+    first = next(i for i, (a, b) in enumerate(zip(current, wanted, strict=True)) if a != b)
+    base = spec.path
+    for name in wanted[first:]:
+        src = base.AppendChild(name)
+        tmp = base.AppendChild(f"_artbody_reorder_{name}")
+        for a, b in ((src, tmp), (tmp, src)):
+            edit = Sdf.BatchNamespaceEdit()
+            edit.Add(a, b)
+            if not layer.Apply(edit):
+                raise RuntimeError(f"journal: cannot reorder {src}")
+
+
+@dataclass
+class Entry:
+    """One journal entry: what one command changed, as before/after snapshots."""
+
+    label: str
+    before: list[Snapshot] = field(default_factory=list)
+    after: list[Snapshot] = field(default_factory=list)
+
+    def _order(self, snaps: list[Snapshot]) -> list[Snapshot]:
+        # Deep restores first (they recreate prims), then shallow ones (fields, order).
+        return [s for s in snaps if s.deep] + [s for s in snaps if not s.deep]
+
+    def undo(self, layer: Sdf.Layer) -> None:
+        with Sdf.ChangeBlock():
+            for s in self._order(list(reversed(self.before))):
+                s.restore(layer)
+
+    def redo(self, layer: Sdf.Layer) -> None:
+        with Sdf.ChangeBlock():
+            for s in self._order(self.after):
+                s.restore(layer)
+
+
+class Recorder:
+    """Collects the touches of one running command."""
+
+    def __init__(self, layer: Sdf.Layer, label: str) -> None:
+        self.layer = layer
+        self.entry = Entry(label)
+        self._seen: set[tuple[Sdf.Path, bool]] = set()
+
+    def touch(self, path: Sdf.Path | str, deep: bool = False) -> None:
+        """Record the spec at *path* as it is now, before the command changes it."""
+        key = (Sdf.Path(path), deep)
+        if key in self._seen:
+            return
+        self._seen.add(key)
+        self.entry.before.append(Snapshot.take(self.layer, key[0], deep))
+
+    def finish(self) -> Entry:
+        """Take the after-copies of everything touched and return the entry."""
+        self.entry.after = [Snapshot.take(self.layer, s.path, s.deep) for s in self.entry.before]
+        return self.entry
+
+    def rollback(self) -> None:
+        """Undo what a failed command did so far."""
+        self.entry.undo(self.layer)
+
+
+class Journal:
+    """Undo and redo stacks of :class:`Entry` for one layer."""
+
+    def __init__(self, layer: Sdf.Layer) -> None:
+        self.layer = layer
+        self.undo_stack: list[Entry] = []
+        self.redo_stack: list[Entry] = []
+
+    def push(self, entry: Entry) -> None:
+        self.undo_stack.append(entry)
+        self.redo_stack.clear()
+
+    def undo(self) -> Entry | None:
+        """Undo the last command; None when there is nothing to undo."""
+        if not self.undo_stack:
+            return None
+        entry = self.undo_stack.pop()
+        entry.undo(self.layer)
+        self.redo_stack.append(entry)
+        return entry
+
+    def redo(self) -> Entry | None:
+        """Redo the last undone command; None when there is nothing to redo."""
+        if not self.redo_stack:
+            return None
+        entry = self.redo_stack.pop()
+        entry.redo(self.layer)
+        self.undo_stack.append(entry)
+        return entry

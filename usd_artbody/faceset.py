@@ -1,0 +1,195 @@
+"""The FaceSet: one polygon mesh read from a source file, in world space.
+
+A :class:`FaceSet` is what every geometry reader hands to the binding code: points, polygon
+topology in USD's ``faceVertexCounts`` / ``faceVertexIndices`` form, an optional colour and
+normals, and where the mesh came from. Arrays are numpy; points are float64 and already carry
+every transform above the shape in its source file (world space).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+_INTERPOLATIONS = ("constant", "uniform", "vertex", "faceVarying")
+_ORIENTATIONS = ("rightHanded", "leftHanded")
+
+
+@dataclass(eq=False, repr=False)
+class FaceSet:
+    """A polygon mesh in world space, with its colour and provenance.
+
+    Parameters
+    ----------
+    name
+        A name unique among the facesets of one file (readers make it so).
+    points
+        (N, 3) float64 world-space positions.
+    face_vertex_counts
+        (F,) int32 number of vertices of each face.
+    face_vertex_indices
+        (sum of counts,) int32 indices into ``points``, face after face.
+    color
+        Diffuse colour (r, g, b) in 0..1 for the whole mesh, or None when the source has none.
+    normals
+        Normals, shaped (K, 3), or None; K depends on ``normals_interpolation``.
+    normals_interpolation
+        ``"vertex"`` (one per point), ``"faceVarying"`` (one per face vertex) or ``"uniform"``
+        (one per face), as in USD; None exactly when ``normals`` is None.
+    orientation
+        ``"rightHanded"`` when faces wind counter-clockwise seen from their front, else
+        ``"leftHanded"`` (USD's ``orientation`` attribute).
+    source_file
+        The file the mesh was read from.
+    node_path
+        Where in that file, e.g. ``"Separator[3]/IndexedFaceSet[0]"``.
+    group_path
+        Names of the enclosing named groups from the root to the mesh.
+    primitive
+        For meshes tessellated from an implicit shape, what the shape was, e.g.
+        ``{"type": "Sphere", "radius": 1.0, "matrix": M}`` with ``M`` the 4x4 world matrix in
+        row-vector convention (``p_world = [p, 1] @ M``, as in USD), so a caller may keep it as
+        an implicit USD prim; None for ordinary meshes.
+    colors
+        Per-face or per-vertex colours, shaped (K, 3), or None when one ``color`` covers the
+        mesh.
+    colors_interpolation
+        Interpolation of ``colors``, in the same vocabulary as ``normals_interpolation``.
+    """
+
+    name: str
+    points: np.ndarray
+    face_vertex_counts: np.ndarray
+    face_vertex_indices: np.ndarray
+    color: tuple[float, float, float] | None = None
+    normals: np.ndarray | None = None
+    normals_interpolation: str | None = None
+    orientation: str = "rightHanded"
+    source_file: str = ""
+    node_path: str = ""
+    group_path: tuple[str, ...] = ()
+    primitive: dict[str, Any] | None = None
+    colors: np.ndarray | None = field(default=None)
+    colors_interpolation: str | None = None
+
+    def __post_init__(self) -> None:
+        self.points = np.asarray(self.points, dtype=np.float64).reshape(-1, 3)
+        self.face_vertex_counts = np.asarray(self.face_vertex_counts, dtype=np.int32).ravel()
+        self.face_vertex_indices = np.asarray(self.face_vertex_indices, dtype=np.int32).ravel()
+        self.group_path = tuple(self.group_path)
+        if self.color is not None:
+            r, g, b = (float(c) for c in self.color)
+            self.color = (r, g, b)
+        if int(self.face_vertex_counts.sum(dtype=np.int64)) != len(self.face_vertex_indices):
+            raise ValueError(
+                f"FaceSet {self.name!r}: face vertex counts add up to "
+                f"{int(self.face_vertex_counts.sum(dtype=np.int64))}, "
+                f"but there are {len(self.face_vertex_indices)} indices"
+            )
+        if len(self.face_vertex_counts) and self.face_vertex_counts.min() < 3:
+            raise ValueError(f"FaceSet {self.name!r}: a face has fewer than 3 vertices")
+        if len(self.face_vertex_indices) and (
+            self.face_vertex_indices.min() < 0
+            or self.face_vertex_indices.max() >= len(self.points)
+        ):
+            raise ValueError(f"FaceSet {self.name!r}: a face vertex index is out of range")
+        if self.orientation not in _ORIENTATIONS:
+            raise ValueError(f"FaceSet {self.name!r}: orientation {self.orientation!r}")
+        self.normals, self.normals_interpolation = self._check_primvar(
+            "normals", self.normals, self.normals_interpolation
+        )
+        self.colors, self.colors_interpolation = self._check_primvar(
+            "colors", self.colors, self.colors_interpolation
+        )
+
+    def _check_primvar(
+        self, what: str, values: np.ndarray | None, interpolation: str | None
+    ) -> tuple[np.ndarray | None, str | None]:
+        if values is None:
+            if interpolation is not None:
+                raise ValueError(f"FaceSet {self.name!r}: {what}_interpolation without {what}")
+            return None, None
+        values = np.asarray(values, dtype=np.float64).reshape(-1, 3)
+        expected = {
+            "constant": 1,
+            "uniform": len(self.face_vertex_counts),
+            "vertex": len(self.points),
+            "faceVarying": len(self.face_vertex_indices),
+        }
+        if interpolation not in _INTERPOLATIONS:
+            raise ValueError(f"FaceSet {self.name!r}: {what} interpolation {interpolation!r}")
+        if len(values) != expected[interpolation]:
+            raise ValueError(
+                f"FaceSet {self.name!r}: {len(values)} {what} for {interpolation!r} "
+                f"interpolation, expected {expected[interpolation]}"
+            )
+        return values, interpolation
+
+    def __repr__(self) -> str:
+        return (
+            f"FaceSet(name={self.name!r}, points={len(self.points)}, "
+            f"faces={len(self.face_vertex_counts)}, triangles={self.triangle_count()}, "
+            f"node_path={self.node_path!r})"
+        )
+
+    @property
+    def face_count(self) -> int:
+        """Number of faces."""
+        return len(self.face_vertex_counts)
+
+    def triangle_count(self) -> int:
+        """Number of triangles a fan triangulation makes: the sum of (count - 2).
+
+        Returns
+        -------
+        int
+        """
+        return int(self.face_vertex_counts.sum(dtype=np.int64)) - 2 * len(
+            self.face_vertex_counts
+        )
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounding box of the points actually used by faces.
+
+        Returns
+        -------
+        (numpy.ndarray, numpy.ndarray)
+            The (3,) minimum and maximum corners.
+
+        Raises
+        ------
+        ValueError
+            If the faceset has no faces.
+        """
+        if len(self.face_vertex_indices) == 0:
+            raise ValueError(f"FaceSet {self.name!r} has no faces")
+        mask = np.zeros(len(self.points), dtype=bool)
+        mask[self.face_vertex_indices] = True
+        used = self.points if mask.all() else self.points[mask]
+        return used.min(axis=0), used.max(axis=0)
+
+    def triangulated(self) -> np.ndarray:
+        """Fan-triangulate every face.
+
+        Face ``(v0, v1, ..., vn)`` becomes ``(v0, v1, v2), (v0, v2, v3), ...``, keeping the
+        face's winding (see ``orientation``).
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, 3) int32 indices into ``points``, M = :meth:`triangle_count`.
+        """
+        counts = self.face_vertex_counts.astype(np.int64)
+        if len(counts) == 0:
+            return np.zeros((0, 3), dtype=np.int32)
+        if np.all(counts == 3):
+            return self.face_vertex_indices.reshape(-1, 3).copy()
+        starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+        per_face = counts - 2
+        first = np.repeat(starts, per_face)
+        # k = 0 .. count-3 within each face
+        k = np.arange(int(per_face.sum())) - np.repeat(np.cumsum(per_face) - per_face, per_face)
+        corners = np.stack([first, first + k + 1, first + k + 2], axis=1)
+        return self.face_vertex_indices[corners]

@@ -1,0 +1,1 @@
+"""Front ends over the one command registry: the ``artbody`` CLI (more to come)."""

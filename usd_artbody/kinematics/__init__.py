@@ -1,0 +1,1 @@
+"""Kinematics over numpy arrays: forward kinematics (matrix propagation) and, later, IK."""

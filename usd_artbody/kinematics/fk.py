@@ -1,0 +1,169 @@
+"""Forward kinematics by matrix propagation (paper section 2.2.2, fig. 5).
+
+The root builds a matrix from the body's position, rotation and scale and passes it down; each
+node multiplies its own joint matrix (rest offset on the parent's link, then its rotation) onto
+the matrix passed to it; a link's end point is the node's matrix times ``(linkLength, 0, 0)``.
+
+Everything here is vectorised over joints and frames. The tree is given as parent indices in
+topological order (parents before children, ``-1`` for a joint directly under the body);
+:func:`levels` groups joints by depth so that one numpy operation handles a whole depth level
+of the tree for every frame at once.
+
+Two equivalent implementations:
+
+- :func:`propagate_matrices` — 4x4 matrices ``(F, n, 4, 4)``, column-vector convention; the
+  reference the tests compare with USD's own ``UsdGeom.XformCache``.
+- :func:`propagate_rigid` — (quaternion, translation) pairs in structure-of-arrays layout
+  ``(4, n, F)`` / ``(3, n, F)``, float32 or float64: the fast path for many frames. Joints are
+  rigid; the body root may carry a uniform scale.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def levels(parents: np.ndarray) -> list[np.ndarray]:
+    """Joint indices grouped by depth (depth 0: joints with parent -1)."""
+    parents = np.asarray(parents)
+    depth = np.zeros(len(parents), dtype=np.int64)
+    for i, p in enumerate(parents):
+        if p >= i:
+            raise ValueError("parents must come before their children")
+        depth[i] = 0 if p < 0 else depth[p] + 1
+    return [np.nonzero(depth == d)[0] for d in range(int(depth.max(initial=-1)) + 1)]
+
+
+def propagate_matrices(
+    parents: np.ndarray, local: np.ndarray, root: np.ndarray | None = None
+) -> np.ndarray:
+    """World matrices ``(F, n, 4, 4)`` from local matrices ``(F, n, 4, 4)`` (or ``(n, 4, 4)``).
+
+    ``world[j] = world[parent[j]] @ local[j]``; joints with parent -1 use *root* (4x4, the
+    body's own local-to-world matrix; identity when None).
+    """
+    local = np.asarray(local, dtype=np.float64)
+    single = local.ndim == 3
+    if single:
+        local = local[None]
+    world = np.empty_like(local)
+    root = np.eye(4) if root is None else np.asarray(root, dtype=np.float64)
+    parents = np.asarray(parents)
+    for lvl in levels(parents):
+        p = parents[lvl]
+        if p[0] < 0:
+            world[:, lvl] = root @ local[:, lvl]
+        else:
+            world[:, lvl] = world[:, p] @ local[:, lvl]
+    return world[0] if single else world
+
+
+def link_points(world: np.ndarray, link_lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Joint origins and link end points ``(..., n, 3)`` of world matrices ``(..., n, 4, 4)``:
+    the end is ``M @ (linkLength, 0, 0, 1)``."""
+    origin = world[..., :3, 3]
+    end = origin + world[..., :3, 0] * np.asarray(link_lengths)[..., :, None]
+    return origin, end
+
+
+def _qmul_into(
+    aw, ax, ay, az, bw, bx, by, bz, out: np.ndarray, tmp: np.ndarray
+) -> None:  # pragma: no cover - exercised through propagate_rigid
+    """out[0..3] = a * b, component arrays, with one scratch buffer (no allocations)."""
+    np.multiply(aw, bw, out=out[0])
+    np.multiply(ax, bx, out=tmp)
+    out[0] -= tmp
+    np.multiply(ay, by, out=tmp)
+    out[0] -= tmp
+    np.multiply(az, bz, out=tmp)
+    out[0] -= tmp
+    np.multiply(aw, bx, out=out[1])
+    np.multiply(ax, bw, out=tmp)
+    out[1] += tmp
+    np.multiply(ay, bz, out=tmp)
+    out[1] += tmp
+    np.multiply(az, by, out=tmp)
+    out[1] -= tmp
+    np.multiply(aw, by, out=out[2])
+    np.multiply(ax, bz, out=tmp)
+    out[2] -= tmp
+    np.multiply(ay, bw, out=tmp)
+    out[2] += tmp
+    np.multiply(az, bx, out=tmp)
+    out[2] += tmp
+    np.multiply(aw, bz, out=out[3])
+    np.multiply(ax, by, out=tmp)
+    out[3] += tmp
+    np.multiply(ay, bx, out=tmp)
+    out[3] -= tmp
+    np.multiply(az, bw, out=tmp)
+    out[3] += tmp
+
+
+def propagate_rigid(
+    parents: np.ndarray,
+    q: np.ndarray,
+    t: np.ndarray,
+    root_q: np.ndarray | None = None,
+    root_t: np.ndarray | None = None,
+    root_scale: float = 1.0,
+    level_index: list[np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """World (quaternion, translation) of every joint and frame, structure-of-arrays layout.
+
+    Parameters
+    ----------
+    parents
+        ``(n,)`` parent indices, topological order, -1 for joints under the body.
+    q, t
+        Local rotations ``(4, n, F)`` as (w, x, y, z) and translations ``(3, n, F)``; float32
+        or float64 (the result has the same dtype).
+    root_q, root_t, root_scale
+        The body's own transform: rotation (w, x, y, z), translation, uniform scale.
+    level_index
+        ``levels(parents)``, to reuse between calls.
+
+    Returns
+    -------
+    (Q, T)
+        World rotations ``(4, n, F)`` and translations ``(3, n, F)``; a point ``p`` in joint
+        ``j``'s frame is at ``T[:, j] + root_scale * rotate(Q[:, j], p)`` in the world.
+    """
+    dtype = q.dtype
+    n, frames = q.shape[1], q.shape[2]
+    parents = np.asarray(parents)
+    lv = level_index if level_index is not None else levels(parents)
+    wq = np.empty((4, n, frames), dtype=dtype)
+    wt = np.empty((3, n, frames), dtype=dtype)
+    rq = np.array([1, 0, 0, 0] if root_q is None else root_q, dtype=dtype)
+    rt = np.zeros(3, dtype=dtype) if root_t is None else np.asarray(root_t, dtype=dtype)
+    s = dtype.type(root_scale)
+    for lvl in lv:
+        k = len(lvl)
+        tmp = np.empty((k, frames), dtype=dtype)
+        lq = q[:, lvl]
+        lt = t[:, lvl]
+        if s != 1:
+            lt = lt * s
+        if parents[lvl[0]] < 0:
+            pw, px, py, pz = (np.full((k, frames), c, dtype=dtype) for c in rq)
+            ptx, pty, ptz = (np.full((k, frames), c, dtype=dtype) for c in rt)
+        else:
+            p = parents[lvl]
+            pw, px, py, pz = wq[:, p]
+            ptx, pty, ptz = wt[:, p]
+        outq = np.empty((4, k, frames), dtype=dtype)
+        _qmul_into(pw, px, py, pz, lq[0], lq[1], lq[2], lq[3], outq, tmp)
+        # rotate lt by parent rotation: v + 2 w (u x v) + 2 u x (u x v)
+        vx, vy, vz = lt
+        cx = py * vz - pz * vy
+        cy = pz * vx - px * vz
+        cz = px * vy - py * vx
+        ex = py * cz - pz * cy
+        ey = pz * cx - px * cz
+        ez = px * cy - py * cx
+        wq[:, lvl] = outq
+        wt[0, lvl] = ptx + vx + 2 * (pw * cx + ex)
+        wt[1, lvl] = pty + vy + 2 * (pw * cy + ey)
+        wt[2, lvl] = ptz + vz + 2 * (pw * cz + ez)
+    return wq, wt
