@@ -158,15 +158,13 @@ class Joint:
         """
         lo, hi = self.limits
         names = tuple(d.name for d in self.dofs)
-        v = jt.apply_limits(
-            np.asarray(values, dtype=np.float64).reshape(-1), lo, hi, limit_mode,
-            f"joint {self.name} (#{self.id})", names,
-        )
+        v = np.asarray(values, dtype=np.float64).reshape(-1)
         if v.size != len(names):
             raise CommandError(
                 f"joint {self.name} (#{self.id}) is {self.joint_type}: it takes {len(names)} "
                 f"value(s) ({' '.join(names) or 'none'}), got {v.size}"
             )
+        v = jt.apply_limits(v, lo, hi, limit_mode, f"joint {self.name} (#{self.id})", names)
         q, t = jt.local_from_dofs(
             self.joint_type, self.axis, self.rotation_order, self.rest_translate,
             self.rest_orient, v,

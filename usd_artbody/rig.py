@@ -15,7 +15,8 @@ from pxr import Usd
 
 from usd_artbody import joint_types as jt
 from usd_artbody.kinematics import fk
-from usd_artbody.rotations import rigid_matrix
+from usd_artbody.kinematics.dof_map import DofMap, jump_pointers, propagate_jumping
+from usd_artbody.rotations import quat_normalize, rigid_matrix
 
 
 @dataclass
@@ -36,6 +37,7 @@ class Rig:
     rest_translate: np.ndarray
     rest_orient: np.ndarray
     root_matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
+    _dof_map: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     # -- compiling ----------------------------------------------------------------------------
     @classmethod
@@ -60,7 +62,7 @@ class Rig:
             limits_max=[hi for _, hi in lims],
             link_lengths=np.array([j.link_length for j in joints], dtype=np.float64),
             rest_translate=np.array([j.rest_translate for j in joints]).reshape(-1, 3),
-            rest_orient=np.array([j.rest_orient for j in joints]).reshape(-1, 4),
+            rest_orient=quat_normalize(np.array([j.rest_orient for j in joints]).reshape(-1, 4)),
             root_matrix=body.root_transform(time),
         )
 
@@ -148,9 +150,28 @@ class Rig:
         return fk.propagate_matrices(self.parents, local, root)
 
     def fk(self, values: np.ndarray | None = None, space: str = "world") -> np.ndarray:
-        """World matrices of a pose given as flat DOF values (None: rest)."""
-        q, t = self.local_from_dofs(self.rest_dofs() if values is None else values)
-        return self.world_matrices(q, t, space)
+        """World (or body-space) matrices ``(..., n, 4, 4)`` of poses given as flat DOF values
+        ``(..., ndof)`` (None: the rest pose).
+
+        Uses the compiled :class:`~usd_artbody.kinematics.dof_map.DofMap` and pointer-jumping
+        propagation: a handful of numpy calls whatever the number of joints or frames.
+        """
+        values = self.rest_dofs() if values is None else np.asarray(values, dtype=np.float64)
+        dm, rounds = self._compiled()
+        root = self.root_matrix if space == "world" else None
+        if values.ndim == 1:
+            return dm.world_matrices_one(rounds, values, root).copy()
+        return propagate_jumping(rounds, dm.local_matrices(values), np.eye(4) if root is None
+                                 else root)
+
+    def _compiled(self) -> tuple[DofMap, list[np.ndarray]]:
+        if self._dof_map is None:
+            self._dof_map = (
+                DofMap(self.types, self.axes, self.rotation_orders, self.rest_translate,
+                       self.rest_orient),
+                jump_pointers(self.parents),
+            )
+        return self._dof_map
 
     def link_points(self, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Origins and link end points ``(..., n, 3)`` of world matrices ``(..., n, 4, 4)``."""
