@@ -118,17 +118,25 @@ def main() -> None:
     usd_s, usd_sample = usdskel_world(stage, frames)
 
     lv = fk.levels(parents)
-    soa = {dt: (np.ascontiguousarray(q.transpose(2, 1, 0).astype(dt)),
-                np.ascontiguousarray(t.transpose(2, 1, 0).astype(dt)))
-           for dt in (np.float32, np.float64)}
+    soa = {
+        dt: (
+            np.ascontiguousarray(q.transpose(2, 1, 0).astype(dt)),
+            np.ascontiguousarray(t.transpose(2, 1, 0).astype(dt)),
+        )
+        for dt in (np.float32, np.float64)
+    }
     ours = {}
     results = {}
     for dt, (qq, tt) in soa.items():
         ours[dt] = best_of(lambda qq=qq, tt=tt: fk.propagate_rigid(parents, qq, tt, level_index=lv))
         results[dt] = fk.propagate_rigid(parents, qq, tt, level_index=lv)
     # Layout conversion from (frames, joints, 4) as a client would hold it, for the record.
-    convert = best_of(lambda: (np.ascontiguousarray(q.transpose(2, 1, 0).astype(np.float32)),
-                               np.ascontiguousarray(t.transpose(2, 1, 0).astype(np.float32))))
+    convert = best_of(
+        lambda: (
+            np.ascontiguousarray(q.transpose(2, 1, 0).astype(np.float32)),
+            np.ascontiguousarray(t.transpose(2, 1, 0).astype(np.float32)),
+        )
+    )
 
     # Agreement with UsdSkel on sampled frames (Gf matrices are row-vector: transpose).
     step = max(1, frames // 200)
@@ -139,7 +147,9 @@ def main() -> None:
         ref = usd_sample.transpose(0, 1, 3, 2)
         err = max(np.abs(rot - ref[..., :3, :3]).max(), np.abs(pos - ref[..., :3, 3]).max())
         scale = np.abs(ref[..., :3, 3]).max()
-        print(f"agreement {np.dtype(dt).name}: max abs error {err:.2e} (positions up to {scale:.1f})")
+        print(
+            f"agreement {np.dtype(dt).name}: max abs error {err:.2e} (positions up to {scale:.1f})"
+        )
         worst = max(worst, err / scale)
     assert worst < 1e-4, "ours and UsdSkel disagree"
 
@@ -156,12 +166,18 @@ def main() -> None:
     one_rigid = best_of(lambda: fk.propagate_rigid(rig.parents, *hsoa), 200)
 
     per = lambda s: s / frames * 1e6  # noqa: E731
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}, "
-          f"usd {'.'.join(map(str, Usd.GetVersion()))}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}, "
+        f"usd {'.'.join(map(str, Usd.GetVersion()))}"
+    )
     print(f"{n} joints x {frames} frames")
     print(f"  UsdSkel ComputeJointWorldTransforms per frame : {per(usd_s):8.2f} us/frame")
-    print(f"  ours propagate_rigid float32 (all frames)     : {per(ours[np.float32]):8.2f} us/frame")
-    print(f"  ours propagate_rigid float64 (all frames)     : {per(ours[np.float64]):8.2f} us/frame")
+    print(
+        f"  ours propagate_rigid float32 (all frames)     : {per(ours[np.float32]):8.2f} us/frame"
+    )
+    print(
+        f"  ours propagate_rigid float64 (all frames)     : {per(ours[np.float64]):8.2f} us/frame"
+    )
     print(f"  (layout conversion (F,n,4)->(4,n,F) float32   : {per(convert):8.2f} us/frame)")
     print("one 20-joint pose (human20):")
     print(f"  Rig.world_matrices from local transforms      : {one_local * 1e6:8.1f} us")

@@ -1,6 +1,6 @@
 """Build an arm from a skeleton file, pose it over time with the command set, print FK.
 
-    python examples/pose_arm.py [OUT.usda]
+python examples/pose_arm.py [OUT.usda]
 """
 
 from __future__ import annotations

@@ -50,8 +50,22 @@ def test_info_text_tree(human_stage: Path) -> None:
 
 def test_edit_chain_and_pose_at_time(human_stage: Path, tmp_path: Path) -> None:
     out = tmp_path / "a.usda"
-    r = run_cli("add-joint", human_stage, "--parent", "l_wrist", "--name", "l_finger",
-                "--type", "revolute", "--axis", "Y", "--limits", "-10:90", "-o", out)
+    r = run_cli(
+        "add-joint",
+        human_stage,
+        "--parent",
+        "l_wrist",
+        "--name",
+        "l_finger",
+        "--type",
+        "revolute",
+        "--axis",
+        "Y",
+        "--limits",
+        "-10:90",
+        "-o",
+        out,
+    )
     assert r.code == 0, r
     assert "added joint #21" in r.out
     r = run_cli("pose", out, "l_finger", "45", "--time", "4", "--in-place")
@@ -94,8 +108,20 @@ def test_fk_json_world_positions(human_stage: Path, tmp_path: Path) -> None:
 
 def test_add_joint_at_world_position_cli(human_stage: Path, tmp_path: Path) -> None:
     out = tmp_path / "at.usda"
-    r = run_cli("add-joint", human_stage, "--parent", "head", "--name", "nose", "--at",
-                "0", "1.62", "0.1", "-o", out)
+    r = run_cli(
+        "add-joint",
+        human_stage,
+        "--parent",
+        "head",
+        "--name",
+        "nose",
+        "--at",
+        "0",
+        "1.62",
+        "0.1",
+        "-o",
+        out,
+    )
     assert r.code == 0, r
     rows = json.loads(run_cli("fk", out, "--json").out)
     nose = next(x for x in rows if x["name"] == "nose")
@@ -132,7 +158,7 @@ def test_errors_one_line_no_output(human_stage: Path, tmp_path: Path, args, need
 
 def test_unreadable_and_missing_files(tmp_path: Path) -> None:
     bad = tmp_path / "bad.usda"
-    bad.write_text("#usda 1.0\ndef Xform \"A\" {\n")
+    bad.write_text('#usda 1.0\ndef Xform "A" {\n')
     for path, needle in ((bad, "USD cannot open it"), (tmp_path / "none.usda", "no such file")):
         r = run_cli("info", path)
         assert r.code == 1 and needle in r.err and str(path) in r.err, r
@@ -157,7 +183,8 @@ def test_skeleton_file_round_trip(human_stage: Path, tmp_path: Path) -> None:
     ia = json.loads(run_cli("info", human_stage, "--json").out)["joints"]
     ib = json.loads(run_cli("info", copy, "--json").out)["joints"]
     assert [(j["type"], j["axis"], j["dofs"]) for j in ia] == [
-        (j["type"], j["axis"], j["dofs"]) for j in ib]
+        (j["type"], j["axis"], j["dofs"]) for j in ib
+    ]
 
 
 def test_quadruped_template(tmp_path: Path) -> None:
@@ -172,8 +199,19 @@ def test_quadruped_template(tmp_path: Path) -> None:
 def test_help_lists_every_command() -> None:
     r = run_cli("--help")
     assert r.code == 0
-    for name in ("new", "info", "fk", "add-joint", "delete", "rename", "reparent", "set",
-                 "set-root", "pose", "check"):
+    for name in (
+        "new",
+        "info",
+        "fk",
+        "add-joint",
+        "delete",
+        "rename",
+        "reparent",
+        "set",
+        "set-root",
+        "pose",
+        "check",
+    ):
         assert name in r.out
     r = run_cli("add-joint", "--help")
     assert "--at X Y Z" in r.out and "--limits MIN:MAX" in r.out
@@ -185,9 +223,15 @@ def test_console_script_runs_in_a_subprocess(tmp_path: Path) -> None:
     exe = [sys.executable, "-m", "usd_artbody.frontends.cli"]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1])
-    r = subprocess.run([*exe, "new", str(out)], capture_output=True, text=True, env=env,
-                       timeout=120)
+    r = subprocess.run(
+        [*exe, "new", str(out)], capture_output=True, text=True, env=env, timeout=120
+    )
     assert r.returncode == 0, r.stderr
-    r = subprocess.run([*exe, "delete", str(out), "nosuch", "-o", str(tmp_path / "o.usda")],
-                       capture_output=True, text=True, env=env, timeout=120)
+    r = subprocess.run(
+        [*exe, "delete", str(out), "nosuch", "-o", str(tmp_path / "o.usda")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+    )
     assert r.returncode == 1 and "Traceback" not in r.stderr

@@ -30,8 +30,16 @@ def _text(ed: Editor) -> str:
 
 def test_registry_lists_the_foundation_commands() -> None:
     names = {c.name for c in all_commands()}
-    assert {"new-body", "add-joint", "delete", "rename", "reparent", "set", "set-root",
-            "pose"} <= names
+    assert {
+        "new-body",
+        "add-joint",
+        "delete",
+        "rename",
+        "reparent",
+        "set",
+        "set-root",
+        "pose",
+    } <= names
     for c in all_commands():
         assert c.help and all(p.help for p in c.params)
 
@@ -156,8 +164,7 @@ def test_pose_clamps_or_raises_never_exceeds(tmp_path: Path) -> None:
 
 def test_every_written_stage_validates(tmp_path: Path) -> None:
     ed = _human(tmp_path)
-    ed.run("add-joint", parent="head", name="jaw", type="revolute", axis="Y",
-           limits=[(-30, 0)])
+    ed.run("add-joint", parent="head", name="jaw", type="revolute", axis="Y", limits=[(-30, 0)])
     ed.run("pose", joint="jaw", values=[-10], time=3)
     ed.run("reparent", joint="jaw", parent="chest")
     ed.stage.Save()
@@ -165,7 +172,7 @@ def test_every_written_stage_validates(tmp_path: Path) -> None:
     assert [str(i) for i in validate(stage)] == []
 
 
-# -- random sequences: undo all gives the start, redo all gives the end ------------------------------
+# -- random sequences: undo all gives the start, redo all gives the end -----------------------
 _TYPES = st.sampled_from(jt.JOINT_TYPES)
 _AXES = st.sampled_from(["X", "Y", "Z"])
 
@@ -173,17 +180,36 @@ _AXES = st.sampled_from(["X", "Y", "Z"])
 def _random_command(data, ed: Editor, counter: list[int]) -> tuple[str, dict]:
     joints = ed.body.joints()
     pick = lambda: data.draw(st.sampled_from(joints)) if joints else None  # noqa: E731
-    kind = data.draw(st.sampled_from(
-        ["add", "add", "add", "delete", "rename", "reparent", "set", "root", "pose", "pose",
-         "pose", "undo", "redo"]
-    ))
+    kind = data.draw(
+        st.sampled_from(
+            [
+                "add",
+                "add",
+                "add",
+                "delete",
+                "rename",
+                "reparent",
+                "set",
+                "root",
+                "pose",
+                "pose",
+                "pose",
+                "undo",
+                "redo",
+            ]
+        )
+    )
     if kind in ("undo", "redo"):
         return kind, {}
     if kind == "add" or not joints:
         counter[0] += 1
         jtype = data.draw(_TYPES)
-        params = {"parent": f"#{pick().id}" if joints else None, "name": f"n{counter[0]}",
-                  "type": jtype, "axis": data.draw(_AXES)}
+        params = {
+            "parent": f"#{pick().id}" if joints else None,
+            "name": f"n{counter[0]}",
+            "type": jtype,
+            "axis": data.draw(_AXES),
+        }
         if data.draw(st.booleans()):
             params["offset"] = data.draw(st.lists(st.floats(-2, 2), min_size=3, max_size=3))
         if data.draw(st.booleans()) and jt.dof_count(jtype):
@@ -198,8 +224,10 @@ def _random_command(data, ed: Editor, counter: list[int]) -> tuple[str, dict]:
         return "rename", {"joint": ref, "new_name": f"r{counter[0]}"}
     if kind == "reparent":
         other = pick()
-        return "reparent", {"joint": ref, "parent": data.draw(st.sampled_from(
-            [f"#{other.id}", "/"]))}
+        return "reparent", {
+            "joint": ref,
+            "parent": data.draw(st.sampled_from([f"#{other.id}", "/"])),
+        }
     if kind == "set":
         params: dict = {"joint": ref}
         if data.draw(st.booleans()):
@@ -211,9 +239,10 @@ def _random_command(data, ed: Editor, counter: list[int]) -> tuple[str, dict]:
             params["limits"] = [(-30.0, 30.0)] * n if n else None
         return "set", params
     if kind == "root":
-        return "set-root", {"translate": data.draw(st.lists(st.floats(-5, 5), min_size=3,
-                                                             max_size=3)),
-                            "rotate": [0.0, data.draw(st.floats(-180, 180)), 0.0]}
+        return "set-root", {
+            "translate": data.draw(st.lists(st.floats(-5, 5), min_size=3, max_size=3)),
+            "rotate": [0.0, data.draw(st.floats(-180, 180)), 0.0],
+        }
     n = jt.dof_count(j.joint_type) + data.draw(st.sampled_from([0, 0, 0, 1]))
     values = data.draw(st.lists(st.floats(-100, 100), min_size=n, max_size=n))
     time = data.draw(st.sampled_from([None, None, 1.0, 2.5, 10.0]))
@@ -223,8 +252,12 @@ def _random_command(data, ed: Editor, counter: list[int]) -> tuple[str, dict]:
 _START: list[str] = []
 
 
-@settings(max_examples=60, deadline=None, phases=[Phase.explicit, Phase.generate], suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=60,
+    deadline=None,
+    phases=[Phase.explicit, Phase.generate],
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 @given(data=st.data())
 def test_random_command_sequences_undo_redo(data) -> None:
     if not _START:

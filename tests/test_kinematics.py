@@ -29,12 +29,28 @@ def _planar_arm(stage: Usd.Stage) -> Body:
         {
             "name": "Arm",
             "joints": [
-                {"name": "a", "parent": None, "type": "revolute", "axis": "Z",
-                 "position": [0, 0, 0]},
-                {"name": "b", "parent": "a", "type": "revolute", "axis": "Z",
-                 "position": [1, 0, 0]},
-                {"name": "c", "parent": "b", "type": "revolute", "axis": "Z",
-                 "position": [3, 0, 0], "tail": [6, 0, 0]},
+                {
+                    "name": "a",
+                    "parent": None,
+                    "type": "revolute",
+                    "axis": "Z",
+                    "position": [0, 0, 0],
+                },
+                {
+                    "name": "b",
+                    "parent": "a",
+                    "type": "revolute",
+                    "axis": "Z",
+                    "position": [1, 0, 0],
+                },
+                {
+                    "name": "c",
+                    "parent": "b",
+                    "type": "revolute",
+                    "axis": "Z",
+                    "position": [3, 0, 0],
+                    "tail": [6, 0, 0],
+                },
             ],
         }
     )
@@ -75,8 +91,13 @@ def _random_tree(stage: Usd.Stage, rng: np.random.Generator, n: int) -> tuple[Bo
         axis = str(rng.choice(["X", "Y", "Z"]))
         order = str(rng.choice(["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]))
         j = body.add_joint(
-            parent, f"j{i}", joint_type=jtype, axis=axis, rotation_order=order,
-            rest_translate=rng.normal(size=3), rest_orient=quat_normalize(rng.normal(size=4)),
+            parent,
+            f"j{i}",
+            joint_type=jtype,
+            axis=axis,
+            rotation_order=order,
+            rest_translate=rng.normal(size=3),
+            rest_orient=quat_normalize(rng.normal(size=4)),
             link_length=float(rng.uniform(0.1, 2)),
         )
         v = rng.uniform(-80, 80, size=jt.dof_count(jtype))
@@ -98,8 +119,9 @@ def test_random_trees_match_xform_cache(n: int, seed: int, tmp_path: Path) -> No
     body = Body.find(stage)
     rig = Rig.from_body(body)
     cache = UsdGeom.XformCache()
-    ref = np.array([np.array(cache.GetLocalToWorldTransform(stage.GetPrimAtPath(p))).T
-                    for p in rig.paths])
+    ref = np.array(
+        [np.array(cache.GetLocalToWorldTransform(stage.GetPrimAtPath(p))).T for p in rig.paths]
+    )
     q, t = read_local(body, rig)
     ours = rig.world_matrices(q, t)
     scale = np.abs(ref).max()
@@ -133,8 +155,12 @@ def test_rigid_propagation_equals_matrices() -> None:
     ref = fk.propagate_matrices(parents, rigid_matrix(q, t), root)
     for dtype, tol in ((np.float64, 1e-10), (np.float32, 1e-4)):
         wq, wt = fk.propagate_rigid(
-            parents, q.transpose(2, 1, 0).astype(dtype), t.transpose(2, 1, 0).astype(dtype),
-            root_q, root_t, 1.5,
+            parents,
+            q.transpose(2, 1, 0).astype(dtype),
+            t.transpose(2, 1, 0).astype(dtype),
+            root_q,
+            root_t,
+            1.5,
         )
         assert wq.dtype == dtype
         rot = quat_to_matrix(wq.transpose(2, 1, 0).astype(np.float64)) * 1.5
@@ -152,7 +178,9 @@ def test_euler_order_matches_usdgeom_rotate_ops(order: str) -> None:
     op.Set(Gf.Vec3f(*map(float, angles)))
     ref = np.array(x.GetLocalTransformation(Usd.TimeCode.Default())).T[:3, :3]
     np.testing.assert_allclose(quat_to_matrix(euler_to_quat(angles, order)), ref, atol=1e-6)
-    np.testing.assert_allclose(quat_to_euler(euler_to_quat(angles, order), order), angles, atol=1e-9)
+    np.testing.assert_allclose(
+        quat_to_euler(euler_to_quat(angles, order), order), angles, atol=1e-9
+    )
 
 
 @pytest.mark.parametrize("jtype", jt.JOINT_TYPES)
@@ -175,7 +203,12 @@ def test_revolute_dof_is_rotation_about_its_axis() -> None:
     np.testing.assert_allclose(t[0], [0, 0, 2.5])
     assert [d.name for d in jt.dofs_of("universal", "Z")] == ["rotZ", "rotX"]
     assert [d.name for d in jt.dofs_of("free")] == [
-        "transX", "transY", "transZ", "rotX", "rotY", "rotZ"
+        "transX",
+        "transY",
+        "transZ",
+        "rotX",
+        "rotY",
+        "rotZ",
     ]
     assert jt.dofs_of("fixed") == ()
 
@@ -194,8 +227,18 @@ def test_template_json_is_the_documented_format() -> None:
     from importlib import resources
 
     for name in ("human20", "quadruped"):
-        data = json.loads(resources.files("usd_artbody.templates").joinpath(f"{name}.json").read_text())
+        data = json.loads(
+            resources.files("usd_artbody.templates").joinpath(f"{name}.json").read_text()
+        )
         spec = from_json(data, name)
         assert spec.to_json()["joints"][0]["name"] == data["joints"][0]["name"]
-    assert len(from_json(json.loads(resources.files("usd_artbody.templates").joinpath(
-        "human20.json").read_text())).joints) == 20
+    assert (
+        len(
+            from_json(
+                json.loads(
+                    resources.files("usd_artbody.templates").joinpath("human20.json").read_text()
+                )
+            ).joints
+        )
+        == 20
+    )

@@ -37,7 +37,9 @@ def test_plugin_is_resource_only() -> None:
     (plugin,) = info["Plugins"]
     assert plugin["Type"] == "resource" and "LibraryPath" not in plugin
     assert set(plugin["Info"]["Types"]) == {
-        "ArtBodyArtBodyRootAPI", "ArtBodyArtJointAPI", "ArtBodyArtSkinAPI"
+        "ArtBodyArtBodyRootAPI",
+        "ArtBodyArtJointAPI",
+        "ArtBodyArtSkinAPI",
     }
 
 
@@ -69,12 +71,20 @@ def test_schema_resolves_after_non_editable_install(tmp_path: Path) -> None:
     """pip install (not editable) into a folder, then a fresh interpreter finds the schema."""
     src = tmp_path / "src"
     shutil.copytree(
-        REPO, src,
+        REPO,
+        src,
         ignore=shutil.ignore_patterns(".git", "build", "*.egg-info", "__pycache__", "tests"),
     )
     target = tmp_path / "site"
     cmd = [
-        sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target),
+        sys.executable,
+        "-m",
+        "pip",
+        "install",
+        "--quiet",
+        "--no-deps",
+        "--target",
+        str(target),
         str(src),
     ]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
@@ -90,7 +100,11 @@ def test_schema_resolves_after_non_editable_install(tmp_path: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = str(target)
     r = subprocess.run(
-        [sys.executable, "-c", probe], capture_output=True, text=True, cwd=tmp_path, env=env,
+        [sys.executable, "-c", probe],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
         timeout=120,
     )
     assert r.returncode == 0, r.stderr

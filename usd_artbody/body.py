@@ -44,8 +44,7 @@ def quat_array(q: Gf.Quatf | Gf.Quatd | None) -> np.ndarray:
 def _check_name(name: str) -> None:
     if not isinstance(name, str) or not Sdf.Path.IsValidIdentifier(name):
         raise CommandError(
-            f"{name!r} is not a valid joint name (letters, digits and _, not starting with a "
-            "digit)"
+            f"{name!r} is not a valid joint name (letters, digits and _, not starting with a digit)"
         )
 
 
@@ -127,7 +126,9 @@ class Joint:
     def children(self) -> list[Joint]:
         return [Joint(c) for c in self.prim.GetChildren() if has_api(c, S.JOINT_API)]
 
-    def local_transform(self, time: Usd.TimeCode | float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def local_transform(
+        self, time: Usd.TimeCode | float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The joint's local ``(orient (4,), translate (3,))`` from its xformOps at *time*."""
         t = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
         orient = self._get(ORIENT_OP, None, t)
@@ -140,8 +141,13 @@ class Joint:
         """Current DOF values (degrees / stage units) read back from the xformOps."""
         q, t = self.local_transform(time)
         return jt.dofs_from_local(
-            self.joint_type, self.axis, self.rotation_order, self.rest_translate,
-            self.rest_orient, q, t,
+            self.joint_type,
+            self.axis,
+            self.rotation_order,
+            self.rest_translate,
+            self.rest_orient,
+            q,
+            t,
         )
 
     def set_dof_values(
@@ -166,8 +172,12 @@ class Joint:
             )
         v = jt.apply_limits(v, lo, hi, limit_mode, f"joint {self.name} (#{self.id})", names)
         q, t = jt.local_from_dofs(
-            self.joint_type, self.axis, self.rotation_order, self.rest_translate,
-            self.rest_orient, v,
+            self.joint_type,
+            self.axis,
+            self.rotation_order,
+            self.rest_translate,
+            self.rest_orient,
+            v,
         )
         write_local(layer or self.prim.GetStage().GetEditTarget().GetLayer(), self.path, q, t, time)
         return v
@@ -180,7 +190,11 @@ def write_local(
     set_attr(layer, path, TRANSLATE_OP, _VT.Double3, Gf.Vec3d(*map(float, t)), time)
     set_attr(layer, path, ORIENT_OP, _VT.Quatf, quatf(q), time)
     set_attr(
-        layer, path, "xformOpOrder", _VT.TokenArray, Vt.TokenArray([TRANSLATE_OP, ORIENT_OP]),
+        layer,
+        path,
+        "xformOpOrder",
+        _VT.TokenArray,
+        Vt.TokenArray([TRANSLATE_OP, ORIENT_OP]),
         uniform=True,
     )
 
@@ -224,7 +238,7 @@ class Body:
     def __repr__(self) -> str:
         return f"Body({self.path})"
 
-    # -- finding and making -------------------------------------------------------------
+    # -- finding and making --------------------------------------------------------------------
     @classmethod
     def find(cls, stage: Usd.Stage, path: str | Sdf.Path | None = None) -> Body:
         """The body at *path*, else the default prim, else the first body on the stage."""
@@ -271,16 +285,23 @@ class Body:
             set_attr(layer, path, ORIENT_OP, _VT.Quatf, Gf.Quatf(1, 0, 0, 0))
             set_attr(layer, path, SCALE_OP, _VT.Float3, Gf.Vec3f(1, 1, 1))
             set_attr(
-                layer, path, "xformOpOrder", _VT.TokenArray,
-                Vt.TokenArray([TRANSLATE_OP, ORIENT_OP, SCALE_OP]), uniform=True,
+                layer,
+                path,
+                "xformOpOrder",
+                _VT.TokenArray,
+                Vt.TokenArray([TRANSLATE_OP, ORIENT_OP, SCALE_OP]),
+                uniform=True,
             )
         set_stage_metadata(
-            stage, default_prim=name, up_axis=up_axis, meters_per_unit=meters_per_unit,
+            stage,
+            default_prim=name,
+            up_axis=up_axis,
+            meters_per_unit=meters_per_unit,
             time_codes_per_second=time_codes_per_second,
         )
         return cls(stage.GetPrimAtPath(path))
 
-    # -- basics ---------------------------------------------------------------------------
+    # -- basics --------------------------------------------------------------------------------
     @property
     def stage(self) -> Usd.Stage:
         return self.prim.GetStage()
@@ -306,7 +327,7 @@ class Body:
             value = max([j.id for j in self.joints()], default=0) + 1
         return int(value)
 
-    # -- the tree -------------------------------------------------------------------------
+    # -- the tree ------------------------------------------------------------------------------
     def top_joints(self) -> list[Joint]:
         """Joints directly below the body prim (usually one: the central joint)."""
         return [Joint(c) for c in self.prim.GetChildren() if has_api(c, S.JOINT_API)]
@@ -385,7 +406,7 @@ class Body:
     def _where(self) -> str:
         return f"{self.stage.GetRootLayer().identifier} {self.path}"
 
-    # -- editing (authoring on the edit layer) ------------------------------------------------
+    # -- editing (authoring on the edit layer) -------------------------------------------------
     def add_joint(
         self,
         parent: Joint | int | str | None,

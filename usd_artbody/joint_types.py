@@ -232,7 +232,9 @@ def apply_limits(
             name = names[i] if i < len(names) else f"DOF {i}"
             v = values.reshape(-1, lo.size)[:, i]
             bad = v[(v < lo[i] - 1e-9) | (v > hi[i] + 1e-9)][0]
-            raise LimitError(f"{what}: {name} = {bad:g} is outside its limits [{lo[i]:g}, {hi[i]:g}]")
+            raise LimitError(
+                f"{what}: {name} = {bad:g} is outside its limits [{lo[i]:g}, {hi[i]:g}]"
+            )
         return values
     if mode != "clamp":
         raise CommandError(f"unknown limit mode {mode!r} (clamp or raise)")

@@ -39,7 +39,7 @@ class Rig:
     root_matrix: np.ndarray = field(default_factory=lambda: np.eye(4))
     _dof_map: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
-    # -- compiling ----------------------------------------------------------------------------
+    # -- compiling -----------------------------------------------------------------------------
     @classmethod
     def from_body(cls, body, time: float | None = None) -> Rig:  # body: usd_artbody.Body
         """Compile the snapshot of *body*; *time* picks the root transform's sample."""
@@ -66,7 +66,7 @@ class Rig:
             root_matrix=body.root_transform(time),
         )
 
-    # -- basic facts ----------------------------------------------------------------------------
+    # -- basic facts ---------------------------------------------------------------------------
     @property
     def count(self) -> int:
         return len(self.names)
@@ -102,7 +102,7 @@ class Rig:
     def levels(self) -> list[np.ndarray]:
         return fk.levels(self.parents)
 
-    # -- poses -------------------------------------------------------------------------------------
+    # -- poses ---------------------------------------------------------------------------------
     def rest_dofs(self) -> np.ndarray:
         """The flat DOF vector of the rest pose (all zeros)."""
         return np.zeros(int(self.dof_offsets[-1]))
@@ -116,8 +116,12 @@ class Rig:
         off = self.dof_offsets
         for i in range(self.count):
             q[..., i, :], t[..., i, :] = jt.local_from_dofs(
-                self.types[i], self.axes[i], self.rotation_orders[i], self.rest_translate[i],
-                self.rest_orient[i], values[..., off[i] : off[i + 1]],
+                self.types[i],
+                self.axes[i],
+                self.rotation_orders[i],
+                self.rest_translate[i],
+                self.rest_orient[i],
+                values[..., off[i] : off[i + 1]],
             )
         return q, t
 
@@ -125,8 +129,13 @@ class Rig:
         """Flat DOF values (..., ndof) from local transforms (..., n, 4) and (..., n, 3)."""
         parts = [
             jt.dofs_from_local(
-                self.types[i], self.axes[i], self.rotation_orders[i], self.rest_translate[i],
-                self.rest_orient[i], q[..., i, :], t[..., i, :],
+                self.types[i],
+                self.axes[i],
+                self.rotation_orders[i],
+                self.rest_translate[i],
+                self.rest_orient[i],
+                q[..., i, :],
+                t[..., i, :],
             )
             for i in range(self.count)
         ]
@@ -142,7 +151,7 @@ class Rig:
                 out[..., off[i] : off[i + 1]] = np.clip(out[..., off[i] : off[i + 1]], lo, hi)
         return out
 
-    # -- forward kinematics --------------------------------------------------------------------------
+    # -- forward kinematics --------------------------------------------------------------------
     def world_matrices(self, q: np.ndarray, t: np.ndarray, space: str = "world") -> np.ndarray:
         """World (or ``space="body"``) matrices ``(..., n, 4, 4)`` from local transforms."""
         local = rigid_matrix(q, t)
@@ -161,14 +170,20 @@ class Rig:
         root = self.root_matrix if space == "world" else None
         if values.ndim == 1:
             return dm.world_matrices_one(rounds, values, root).copy()
-        return propagate_jumping(rounds, dm.local_matrices(values), np.eye(4) if root is None
-                                 else root)
+        return propagate_jumping(
+            rounds, dm.local_matrices(values), np.eye(4) if root is None else root
+        )
 
     def _compiled(self) -> tuple[DofMap, list[np.ndarray]]:
         if self._dof_map is None:
             self._dof_map = (
-                DofMap(self.types, self.axes, self.rotation_orders, self.rest_translate,
-                       self.rest_orient),
+                DofMap(
+                    self.types,
+                    self.axes,
+                    self.rotation_orders,
+                    self.rest_translate,
+                    self.rest_orient,
+                ),
                 jump_pointers(self.parents),
             )
         return self._dof_map

@@ -74,7 +74,7 @@ class SkeletonSpec:
     meters_per_unit: float = 1.0
     forward: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
-    # -- rest frames ------------------------------------------------------------------------
+    # -- rest frames ---------------------------------------------------------------------------
     def rest_frames(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Body-space rest frames: positions (n,3), orientations (n,4) and link lengths (n,)."""
         n = len(self.joints)
@@ -109,7 +109,7 @@ class SkeletonSpec:
                 length[i] = float(np.linalg.norm(tail - pos[i]))
         return pos, orient, length
 
-    # -- JSON -------------------------------------------------------------------------------
+    # -- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
         joints = []
         for j in self.joints:
@@ -207,8 +207,16 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
         if jname in seen:
             raise fail(f"duplicate joint name {jname!r}", node)
         unknown = set(item) - {
-            "name", "parent", "type", "axis", "rotationOrder", "position", "tail", "orient",
-            "linkLength", "limits",
+            "name",
+            "parent",
+            "type",
+            "axis",
+            "rotationOrder",
+            "position",
+            "tail",
+            "orient",
+            "linkLength",
+            "limits",
         }
         if unknown:
             raise fail(f"unknown key(s) {', '.join(sorted(unknown))}", node)
@@ -243,7 +251,15 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
             raise fail(str(e), node) from None
         spec.joints.append(
             JointSpec(
-                jname, parent, pos, jtype, axis, order, limits, tail, orient,  # type: ignore[arg-type]
+                jname,
+                parent,
+                pos,
+                jtype,
+                axis,
+                order,
+                limits,
+                tail,
+                orient,  # type: ignore[arg-type]
                 None if link is None else float(link),
             )
         )
@@ -263,7 +279,9 @@ def load_skeleton_file(path: str | Path) -> SkeletonSpec:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise InputError(f"not valid JSON ({e.msg})", str(p), f"line {e.lineno}:{e.colno}") from None
+        raise InputError(
+            f"not valid JSON ({e.msg})", str(p), f"line {e.lineno}:{e.colno}"
+        ) from None
     return from_json(data, str(p))
 
 
@@ -304,8 +322,16 @@ def build_body(stage: Usd.Stage, spec: SkeletonSpec, name: str | None = None):  
             ro = quat_mul(inv, orient[i])
             lo, hi = ([a for a, _ in j.limits], [b for _, b in j.limits]) if j.limits else ([], [])
             author_joint(
-                layer, paths[i], i + 1, j.type, j.axis, j.rotation_order, lo, hi,
-                float(length[i]), np.round(quat_rotate(inv, pos[i] - pp), 12) + 0.0,
+                layer,
+                paths[i],
+                i + 1,
+                j.type,
+                j.axis,
+                j.rotation_order,
+                lo,
+                hi,
+                float(length[i]),
+                np.round(quat_rotate(inv, pos[i] - pp), 12) + 0.0,
                 ro / np.linalg.norm(ro),
             )
         set_attr(layer, body.path, S.NEXT_JOINT_ID, Sdf.ValueTypeNames.Int, len(spec.joints) + 1)
@@ -328,10 +354,16 @@ def spec_from_body(body: Any, time: float | None = None) -> SkeletonSpec:
         p = rig.parents[i]
         spec.joints.append(
             JointSpec(
-                rig.names[i], None if p < 0 else rig.names[p],
-                tuple(world_t[i].tolist()), rig.types[i], rig.axes[i], rig.rotation_orders[i],
+                rig.names[i],
+                None if p < 0 else rig.names[p],
+                tuple(world_t[i].tolist()),
+                rig.types[i],
+                rig.axes[i],
+                rig.rotation_orders[i],
                 [(float(a), float(b)) for a, b in zip(lo, hi, strict=True)] or None,
-                None, tuple(world_q[i].tolist()), float(rig.link_lengths[i]),
+                None,
+                tuple(world_q[i].tolist()),
+                float(rig.link_lengths[i]),
             )
         )
     return spec
@@ -349,4 +381,3 @@ __all__ = [
     "load_template",
     "spec_from_body",
 ]
-

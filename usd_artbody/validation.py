@@ -36,7 +36,10 @@ def validate(stage: Usd.Stage, include_warnings: bool = False) -> list[Issue]:
     out = []
     for err in ctx.Validate(stage):
         sev = err.GetType()
-        if sev == UsdValidation.ValidationErrorType.Error or sev == UsdValidation.ValidationErrorType.Fatal:
+        if (
+            sev == UsdValidation.ValidationErrorType.Error
+            or sev == UsdValidation.ValidationErrorType.Fatal
+        ):
             name = "error"
         elif sev == UsdValidation.ValidationErrorType.Warn:
             if not include_warnings:
@@ -45,7 +48,9 @@ def validate(stage: Usd.Stage, include_warnings: bool = False) -> list[Issue]:
         else:
             continue
         sites = tuple(
-            str(s.GetPrim().GetPath()) if s.IsPrim() else str(s.GetLayer().identifier if s.GetLayer() else "")
+            str(s.GetPrim().GetPath())
+            if s.IsPrim()
+            else str(s.GetLayer().identifier if s.GetLayer() else "")
             for s in err.GetSites()
         )
         out.append(Issue(name, str(err.GetName()), err.GetMessage(), sites))

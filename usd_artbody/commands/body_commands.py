@@ -16,13 +16,19 @@ from usd_artbody import schema as S
 from usd_artbody.authoring import clear_time_samples, set_attr
 from usd_artbody.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
 from usd_artbody.commands.registry import Param, Result, command
-from usd_artbody.errors import CommandError, StageError
-from usd_artbody.rotations import euler_to_quat, matrix_to_quat, quat_conj, quat_mul, quat_rotate
+from usd_artbody.errors import CommandError
+from usd_artbody.rotations import euler_to_quat, quat_conj, quat_mul, quat_rotate
 from usd_artbody.skeleton_spec import TEMPLATES, build_body, load_skeleton_file, load_template
 
 _VT = Sdf.ValueTypeNames
-_JOINT = Param("joint", "joint", "the joint: a unique name, a prim path or #ID", positional=True,
-               required=True, metavar="JOINT")
+_JOINT = Param(
+    "joint",
+    "joint",
+    "the joint: a unique name, a prim path or #ID",
+    positional=True,
+    required=True,
+    metavar="JOINT",
+)
 
 
 def _world(prim) -> np.ndarray:
@@ -63,7 +69,7 @@ def new_body(ctx, template: str | None, from_file: str | None, name: str | None)
     )
 
 
-# -- add / delete / rename / reparent -------------------------------------------------------------------
+# -- add / delete / rename / reparent ---------------------------------------------------------
 @command(
     "add-joint",
     "add a joint under a parent joint",
@@ -72,11 +78,19 @@ def new_body(ctx, template: str | None, from_file: str | None, name: str | None)
         Param("name", "name", "name of the new joint", required=True),
         Param("type", "choice", "joint type", default="ball", choices=jt.JOINT_TYPES),
         Param("axis", "choice", "axis of 1- and 2-axis joints", default="X", choices=S.AXES),
-        Param("rotation_order", "choice", "rotation order of ball/free joints", default="XYZ",
-              choices=S.ROTATION_ORDERS),
+        Param(
+            "rotation_order",
+            "choice",
+            "rotation order of ball/free joints",
+            default="XYZ",
+            choices=S.ROTATION_ORDERS,
+        ),
         Param("at", "vec3", "place the joint at this world position"),
-        Param("offset", "vec3", "place it at this offset in the parent's frame "
-              "(default: the end of the parent's link)"),
+        Param(
+            "offset",
+            "vec3",
+            "place it at this offset in the parent's frame (default: the end of the parent's link)",
+        ),
         Param("limits", "limits", "limits per DOF, MIN:MAX each (degrees / stage units)"),
         Param("link_length", "float", "link length along the joint's +X", default=0.0),
     ],
@@ -101,8 +115,14 @@ def add_joint(ctx, parent, name, type, axis, rotation_order, at, offset, limits,
     if parent_prim != body.prim:
         ctx.touch(body.path)
     j = body.add_joint(
-        pj, name, joint_type=type, axis=axis, rotation_order=rotation_order,
-        rest_translate=rest_t, link_length=float(link_length), limits=lim,
+        pj,
+        name,
+        joint_type=type,
+        axis=axis,
+        rotation_order=rotation_order,
+        rest_translate=rest_t,
+        link_length=float(link_length),
+        limits=lim,
     )
     return Result(f"added joint #{j.id} {j.path}", {"id": j.id, "path": str(j.path)})
 
@@ -142,8 +162,12 @@ def _move(ctx, src: Sdf.Path, dst: Sdf.Path) -> None:
 @command(
     "rename",
     "rename a joint (its id stays)",
-    [_JOINT, Param("new_name", "name", "the new name", positional=True, required=True,
-                   metavar="NEWNAME")],
+    [
+        _JOINT,
+        Param(
+            "new_name", "name", "the new name", positional=True, required=True, metavar="NEWNAME"
+        ),
+    ],
 )
 def rename(ctx, joint, new_name) -> Result:
     body = _body(ctx)
@@ -192,8 +216,17 @@ def _rebase_ops(ctx, path: Sdf.Path, old_q, old_t, new_q, new_t) -> None:
 @command(
     "reparent",
     "move a joint (and its subtree) under another parent, keeping its rest place in the world",
-    [_JOINT, Param("parent", "joint", "the new parent joint, or / for the body itself",
-                   positional=True, required=True, metavar="PARENT")],
+    [
+        _JOINT,
+        Param(
+            "parent",
+            "joint",
+            "the new parent joint, or / for the body itself",
+            positional=True,
+            required=True,
+            metavar="PARENT",
+        ),
+    ],
 )
 def reparent(ctx, joint, parent) -> Result:
     body = _body(ctx)
@@ -241,7 +274,7 @@ def reparent(ctx, joint, parent) -> Result:
     return Result(f"moved #{jid} {src} -> {dst}", {"id": jid, "path": str(dst)})
 
 
-# -- set properties ------------------------------------------------------------------------------------
+# -- set properties ---------------------------------------------------------------------------
 @command(
     "set",
     "change a joint's type, axis, rotation order, limits or link length",
@@ -249,8 +282,12 @@ def reparent(ctx, joint, parent) -> Result:
         _JOINT,
         Param("type", "choice", "joint type (resets the joint's pose)", choices=jt.JOINT_TYPES),
         Param("axis", "choice", "axis of 1- and 2-axis joints (resets the pose)", choices=S.AXES),
-        Param("rotation_order", "choice", "rotation order of ball/free joints (resets the pose)",
-              choices=S.ROTATION_ORDERS),
+        Param(
+            "rotation_order",
+            "choice",
+            "rotation order of ball/free joints (resets the pose)",
+            choices=S.ROTATION_ORDERS,
+        ),
         Param("limits", "limits", "limits per DOF, MIN:MAX each (degrees / stage units)"),
         Param("no_limits", "bool", "remove the joint's limits"),
         Param("link_length", "float", "link length along the joint's +X"),
@@ -366,20 +403,30 @@ def set_root(ctx, translate, rotate, scale) -> Result:
             s = [scale[0]] * 3 if len(scale) == 1 else scale
             set_attr(layer, body.path, SCALE_OP, _VT.Float3, Gf.Vec3f(*map(float, s)))
         set_attr(
-            layer, body.path, "xformOpOrder", _VT.TokenArray,
-            Vt.TokenArray([TRANSLATE_OP, ORIENT_OP, SCALE_OP]), uniform=True,
+            layer,
+            body.path,
+            "xformOpOrder",
+            _VT.TokenArray,
+            Vt.TokenArray([TRANSLATE_OP, ORIENT_OP, SCALE_OP]),
+            uniform=True,
         )
     return Result(f"set the root transform of {body.path}")
 
 
-# -- pose ------------------------------------------------------------------------------------------------
+# -- pose -------------------------------------------------------------------------------------
 @command(
     "pose",
     "pose a joint: one value per DOF (degrees / stage units), clamped to its limits",
     [
         _JOINT,
-        Param("values", "floats", "one value per DOF, in DOF order", positional=True,
-              required=True, metavar="VALUE"),
+        Param(
+            "values",
+            "floats",
+            "one value per DOF, in DOF order",
+            positional=True,
+            required=True,
+            metavar="VALUE",
+        ),
         Param("time", "float", "time code to key (default: the default value)", metavar="T"),
         Param("strict", "bool", "fail instead of clamping values outside the limits"),
     ],

@@ -83,7 +83,10 @@ class Snapshot:
             del parent.nameChildren[self.path.name]
         if self.exists:
             parent_path = self.path.GetParentPath()
-            if parent_path != Sdf.Path.absoluteRootPath and layer.GetPrimAtPath(parent_path) is None:
+            if (
+                parent_path != Sdf.Path.absoluteRootPath
+                and layer.GetPrimAtPath(parent_path) is None
+            ):
                 Sdf.CreatePrimInLayer(layer, parent_path)
             if not Sdf.CopySpec(self.store, self.path, layer, self.path):
                 raise RuntimeError(f"journal: cannot restore {self.path}")

@@ -18,7 +18,19 @@ from typing import Any
 from usd_artbody.errors import CommandError
 
 # Param kinds and how they read from text.
-KINDS = ("joint", "name", "str", "float", "int", "floats", "vec3", "limits", "choice", "bool", "path")
+KINDS = (
+    "joint",
+    "name",
+    "str",
+    "float",
+    "int",
+    "floats",
+    "vec3",
+    "limits",
+    "choice",
+    "bool",
+    "path",
+)
 
 
 @dataclass(frozen=True)
@@ -72,7 +84,10 @@ REGISTRY: dict[str, Command] = {}
 
 
 def command(
-    name: str, help: str, params: list[Param] | tuple[Param, ...] = (), group: str = "Joints",
+    name: str,
+    help: str,
+    params: list[Param] | tuple[Param, ...] = (),
+    group: str = "Joints",
     description: str = "",
 ) -> Callable[[Callable[..., Result]], Callable[..., Result]]:
     """Decorator registering ``fn(ctx, **params) -> Result`` as the command *name*."""

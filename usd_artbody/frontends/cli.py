@@ -69,8 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("output", metavar="OUT.usda", help="the stage to write (.usda/.usdc/.usd)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--template", choices=TEMPLATES, help="built-in skeleton (default human20)")
-    g.add_argument("--from", dest="from_file", metavar="SKELETON_FILE",
-                   help="an artbody-skeleton JSON file")
+    g.add_argument(
+        "--from", dest="from_file", metavar="SKELETON_FILE", help="an artbody-skeleton JSON file"
+    )
     p.add_argument("--name", help="body prim name (default: the skeleton's)")
 
     for name in ("info", "fk"):
@@ -82,7 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("--warnings", action="store_true", help="report warnings too")
     p = sub.add_parser(
-        "export-skeleton", help="write the body's skeleton as an artbody-skeleton JSON file",
+        "export-skeleton",
+        help="write the body's skeleton as an artbody-skeleton JSON file",
         description="write the body's skeleton (at rest) as an artbody-skeleton JSON file",
     )
     p.add_argument("stage", metavar="STAGE")
@@ -173,7 +175,11 @@ def cmd_info(args) -> int:
             + (f"[{x['min']:g},{x['max']:g}]" if x["min"] is not None else "")
             for x in r["dofs"]
         )
-        axis = f" {j.axis}" if j.joint_type in ("revolute", "prismatic", "cylindrical", "universal") else ""
+        axis = (
+            f" {j.axis}"
+            if j.joint_type in ("revolute", "prismatic", "cylindrical", "universal")
+            else ""
+        )
         label = f"{'  ' * d}#{j.id} {j.name}"
         print(f"{label:<28} {j.joint_type}{axis:<3} link {j.link_length:<7.4g} {dofs}")
     return 0
@@ -218,7 +224,10 @@ def cmd_check(args) -> int:
     for i in issues:
         print(f"{args.stage}: {i}")
     errors = sum(1 for i in issues if i.severity == "error")
-    print(f"{args.stage}: {errors} error(s)" + (f", {len(issues) - errors} warning(s)" if args.warnings else ""))
+    print(
+        f"{args.stage}: {errors} error(s)"
+        + (f", {len(issues) - errors} warning(s)" if args.warnings else "")
+    )
     return EXIT_ERROR if errors else 0
 
 

@@ -94,8 +94,9 @@ class DofMap:
         out[:-1, :3, 3] = self.rest_translate
         out[:-1, :3, 3] += (self.rest_rotation @ tdof[..., None])[..., 0]
 
-    def world_matrices_one(self, rounds: list[np.ndarray], values: np.ndarray,
-                           root: np.ndarray | None) -> np.ndarray:
+    def world_matrices_one(
+        self, rounds: list[np.ndarray], values: np.ndarray, root: np.ndarray | None
+    ) -> np.ndarray:
         """World matrices ``(n, 4, 4)`` of one pose: the fast path for a single frame."""
         if not hasattr(self, "_buf"):
             n = self.count
@@ -151,9 +152,7 @@ def jump_pointers(parents: np.ndarray) -> list[np.ndarray]:
     return rounds
 
 
-def propagate_jumping(
-    rounds: list[np.ndarray], local: np.ndarray, root: np.ndarray
-) -> np.ndarray:
+def propagate_jumping(rounds: list[np.ndarray], local: np.ndarray, root: np.ndarray) -> np.ndarray:
     """World matrices by pointer jumping: ``log2(depth)`` batched matmuls instead of one per
     tree level (fast for one or a few poses)."""
     lead = local.shape[:-3]
