@@ -117,7 +117,7 @@ def all_commands() -> list[Command]:
 
 def _load() -> None:
     # Importing the command modules registers their commands.
-    from usd_artbody.commands import body_commands  # noqa: F401
+    from usd_artbody.commands import body_commands, geometry_commands  # noqa: F401
 
 
 def _limit_pair(text: str) -> tuple[float, float]:

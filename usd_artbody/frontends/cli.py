@@ -90,8 +90,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.json")
 
+    imp = registry.get("import")
+    p = sub.add_parser(
+        "import",
+        help=imp.help,
+        description=imp.description + ". Writes a "
+        "new stage: the body prim with one Mesh per faceset under /<Body>/Geom.",
+    )
+    registry.add_arguments(p, imp)
+    p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
+
     for cmd in registry.all_commands():
-        if cmd.name == "new-body":
+        if cmd.name in ("new-body", "import"):
             continue
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
         p.add_argument("stage", metavar="STAGE", help="the stage to edit")
@@ -247,6 +257,21 @@ def cmd_new(args) -> int:
     return 0
 
 
+def cmd_import(args) -> int:
+    from pxr import Sdf, Usd
+
+    from usd_artbody.authoring import save_layer
+    from usd_artbody.commands import Editor, registry
+
+    cmd = registry.get("import")
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    stage = Usd.Stage.Open(layer)
+    result = Editor(stage).run("import", **{p.name: getattr(args, p.name) for p in cmd.params})
+    out = save_layer(layer, args.output)
+    print(f"{out}: {result.message}")
+    return 0
+
+
 def cmd_export_skeleton(args) -> int:
     from usd_artbody.authoring import atomic_output, open_stage
     from usd_artbody.body import Body
@@ -279,6 +304,7 @@ _HANDLERS = {
     "fk": cmd_fk,
     "check": cmd_check,
     "export-skeleton": cmd_export_skeleton,
+    "import": cmd_import,
 }
 
 

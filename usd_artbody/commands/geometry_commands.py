@@ -1,0 +1,86 @@
+"""Commands that bring geometry onto the stage (step 1 of the paper's experiment)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pxr import Sdf, Tf
+
+from usd_artbody.authoring import set_stage_metadata
+from usd_artbody.body import Body
+from usd_artbody.commands.registry import Param, Result, command
+from usd_artbody.errors import ArtBodyError, StageError
+from usd_artbody.mesh_authoring import LOOKS, author_facesets
+from usd_artbody.readers.geometry import load_geometry
+
+GEOM = "Geom"
+
+
+@command(
+    "import",
+    "read geometry (Inventor, OBJ/STL/PLY/OFF/glTF, USD) into the body, one Mesh per faceset",
+    [
+        Param(
+            "geometry",
+            "path",
+            "the geometry file",
+            positional=True,
+            required=True,
+            metavar="GEOMETRY",
+        ),
+        Param("name", "name", "body prim name when the stage has no body (default: file name)"),
+        Param("meters_per_unit", "float", "stage metersPerUnit when creating the body (default 1)"),
+        Param(
+            "up_axis",
+            "choice",
+            "stage up axis when creating the body (default Y, as Inventor)",
+            choices=("Y", "Z"),
+        ),
+        Param(
+            "keep_primitives",
+            "bool",
+            "keep Inventor Cube/Sphere/Cylinder/Cone as implicit USD prims instead of meshes",
+        ),
+        Param("allow_outside", "bool", "let Inventor File nodes read outside the file's folder"),
+    ],
+    group="Binding",
+)
+def import_geometry(
+    ctx, geometry, name, meters_per_unit, up_axis, keep_primitives, allow_outside
+) -> Result:
+    facesets = load_geometry(geometry, allow_outside=bool(allow_outside))
+    if not facesets:
+        raise ArtBodyError(f"{geometry}: no geometry found")
+    try:
+        body = ctx.body
+        created = False
+    except StageError:
+        body = None
+        created = True
+    if body is None:
+        body_name = name or Tf.MakeValidIdentifier(Path(geometry).stem.capitalize() or "Body")
+        ctx.touch(Sdf.Path.absoluteRootPath)
+        ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
+        body = Body.create(
+            ctx.stage, body_name, up_axis=up_axis or "Y", meters_per_unit=meters_per_unit or 1.0
+        )
+    else:
+        ctx.touch(body.path)
+        ctx.touch(body.path.AppendChild(GEOM), deep=True)
+        ctx.touch(body.path.AppendChild(LOOKS), deep=True)
+        if meters_per_unit or up_axis:
+            ctx.touch(Sdf.Path.absoluteRootPath)
+            set_stage_metadata(ctx.stage, up_axis=up_axis, meters_per_unit=meters_per_unit)
+    paths = author_facesets(
+        ctx.stage,
+        body.path.AppendChild(GEOM),
+        facesets,
+        looks=body.path.AppendChild(LOOKS),
+        keep_primitives=bool(keep_primitives),
+    )
+    tris = sum(fs.triangle_count() for fs in facesets)
+    what = "created body " + str(body.path) + ", " if created else ""
+    return Result(
+        f"{what}imported {len(paths)} facesets ({tris} triangles) from {geometry}",
+        {"facesets": len(paths), "triangles": tris, "paths": [str(p) for p in paths]},
+    )

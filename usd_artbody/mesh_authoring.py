@@ -1,0 +1,195 @@
+"""Writing FaceSets to a stage: Mesh prims (or implicit Cube/Sphere/Cylinder/Cone prims) with
+colour, a bound UsdPreviewSurface material, normals, orientation, extent and provenance.
+
+Used by ``artbody import`` (geometry under ``/<Body>/Geom``) and by binding (pieces under
+their joints, points in the joint's frame). Arrays go to USD in one call each (``Vt.*Array.
+FromNumpy``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, Vt
+
+from usd_artbody import schema as S
+from usd_artbody.faceset import FaceSet
+
+LOOKS = "Looks"
+
+
+def unique_names(names: Iterable[str], taken: Iterable[str] = ()) -> list[str]:
+    """Valid USD identifiers for *names*, made unique (``_1``, ``_2``... on clashes)."""
+    used = set(taken)
+    out = []
+    for raw in names:
+        base = Tf.MakeValidIdentifier(raw or "mesh")
+        name, k = base, 0
+        while name in used:
+            k += 1
+            name = f"{base}_{k}"
+        used.add(name)
+        out.append(name)
+    return out
+
+
+def material_for(stage: Usd.Stage, scope: Sdf.Path, color: Sequence[float]) -> UsdShade.Material:
+    """The UsdPreviewSurface material of one diffuse colour under *scope* (made once)."""
+    rgb = tuple(float(np.clip(c, 0.0, 1.0)) for c in color)
+    name = "Color_" + "".join(f"{round(c * 255):02x}" for c in rgb)
+    path = scope.AppendChild(name)
+    prim = stage.GetPrimAtPath(path)
+    if prim:
+        return UsdShade.Material(prim)
+    UsdGeom.Scope.Define(stage, scope)
+    mat = UsdShade.Material.Define(stage, path)
+    shader = UsdShade.Shader.Define(stage, path.AppendChild("PreviewSurface"))
+    shader.CreateIdAttr("UsdPreviewSurface")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*rgb))
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(0.6)
+    mat.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    return mat
+
+
+def _bind(stage: Usd.Stage, prim: Usd.Prim, color, looks: Sdf.Path | None) -> None:
+    if color is None or looks is None:
+        return
+    UsdShade.MaterialBindingAPI.Apply(prim).Bind(material_for(stage, looks, color))
+
+
+def record_source(
+    prim: Usd.Prim,
+    fs: FaceSet,
+    face_indices: np.ndarray | None = None,
+    case: str = "unbound",
+    bind_flag: int = 0,
+) -> None:
+    """Apply ArtSkinAPI and author the faceset's provenance on *prim*."""
+    prim.ApplyAPI(S.SKIN_API)
+    vt = Sdf.ValueTypeNames
+    prim.CreateAttribute(S.SOURCE_FILE, vt.String, False).Set(str(fs.source_file))
+    prim.CreateAttribute(S.SOURCE_FACESET, vt.String, False).Set(fs.name)
+    prim.CreateAttribute(S.SOURCE_NODE, vt.String, False).Set(fs.node_path)
+    idx = np.arange(fs.face_count) if face_indices is None else face_indices
+    prim.CreateAttribute(S.SOURCE_FACE_INDICES, vt.IntArray, False).Set(
+        Vt.IntArray.FromNumpy(np.ascontiguousarray(idx, dtype=np.int32))
+    )
+    prim.CreateAttribute(S.CONNECTION_CASE, vt.Token, False, Sdf.VariabilityUniform).Set(case)
+    if bind_flag:
+        prim.CreateAttribute(S.BIND_FLAG, vt.Int, False).Set(int(bind_flag))
+
+
+def author_mesh(
+    stage: Usd.Stage,
+    path: Sdf.Path,
+    points: np.ndarray,
+    counts: np.ndarray,
+    indices: np.ndarray,
+    *,
+    color: Sequence[float] | None = None,
+    normals: np.ndarray | None = None,
+    normals_interpolation: str | None = None,
+    orientation: str = "rightHanded",
+    looks: Sdf.Path | None = None,
+) -> UsdGeom.Mesh:
+    """Define a Mesh prim from arrays (points in the prim's parent space)."""
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    pts = np.ascontiguousarray(points, dtype=np.float32)
+    mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts))
+    mesh.CreateFaceVertexCountsAttr(
+        Vt.IntArray.FromNumpy(np.ascontiguousarray(counts, dtype=np.int32))
+    )
+    mesh.CreateFaceVertexIndicesAttr(
+        Vt.IntArray.FromNumpy(np.ascontiguousarray(indices, dtype=np.int32))
+    )
+    if len(pts):
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+    else:
+        lo = hi = np.zeros(3, dtype=np.float32)
+    mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)), Gf.Vec3f(*map(float, hi))]))
+    mesh.CreateOrientationAttr(orientation)
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    if normals is not None and normals_interpolation in ("vertex", "faceVarying", "uniform"):
+        attr = mesh.CreateNormalsAttr(
+            Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(normals, dtype=np.float32))
+        )
+        mesh.SetNormalsInterpolation(normals_interpolation)
+        assert attr
+    if color is not None:
+        mesh.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, color))]))
+    _bind(stage, mesh.GetPrim(), color, looks)
+    return mesh
+
+
+def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd.Prim | None:
+    """An implicit prim for a tessellated Inventor primitive, or None if unsupported."""
+    prim_info = fs.primitive or {}
+    kind = prim_info.get("type")
+    matrix = prim_info.get("matrix")
+    if kind not in ("Cube", "Sphere", "Cylinder", "Cone") or matrix is None:
+        return None
+    m = np.asarray(matrix, dtype=np.float64)
+    if kind == "Cube":
+        size = np.asarray(prim_info.get("size", (2.0, 2.0, 2.0)), dtype=np.float64)
+        geom = UsdGeom.Cube.Define(stage, path)
+        geom.CreateSizeAttr(1.0)
+        m = np.diag([*size, 1.0]) @ m  # row vectors: scale first
+        half = 0.5
+    elif kind == "Sphere":
+        geom = UsdGeom.Sphere.Define(stage, path)
+        r = float(prim_info.get("radius", 1.0))
+        geom.CreateRadiusAttr(r)
+        half = r
+    else:
+        cls = UsdGeom.Cylinder if kind == "Cylinder" else UsdGeom.Cone
+        geom = cls.Define(stage, path)
+        r = float(prim_info.get("radius", 1.0))
+        h = float(prim_info.get("height", 2.0))
+        geom.CreateRadiusAttr(r)
+        geom.CreateHeightAttr(h)
+        geom.CreateAxisAttr("Y")
+        half = None
+        geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-r, -h / 2, -r), Gf.Vec3f(r, h / 2, r)]))
+    if half is not None:
+        geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-half), Gf.Vec3f(half)]))
+    geom.AddTransformOp().Set(Gf.Matrix4d(*m.reshape(-1).tolist()))
+    if fs.color is not None:
+        geom.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*fs.color)]))
+    _bind(stage, geom.GetPrim(), fs.color, looks)
+    return geom.GetPrim()
+
+
+def author_facesets(
+    stage: Usd.Stage,
+    parent: Sdf.Path,
+    facesets: Sequence[FaceSet],
+    *,
+    looks: Sdf.Path | None = None,
+    keep_primitives: bool = False,
+) -> list[Sdf.Path]:
+    """Write each FaceSet as a child of *parent* (points as they are: world space when the
+    parent chain is identity). Returns the prim paths, in faceset order."""
+    UsdGeom.Scope.Define(stage, parent) if not stage.GetPrimAtPath(parent) else None
+    taken = [c.GetName() for c in stage.GetPrimAtPath(parent).GetChildren()]
+    names = unique_names([fs.name for fs in facesets], taken)
+    paths = []
+    for fs, name in zip(facesets, names, strict=True):
+        path = parent.AppendChild(name)
+        prim = _primitive_prim(stage, path, fs, looks) if keep_primitives else None
+        if prim is None:
+            prim = author_mesh(
+                stage,
+                path,
+                fs.points,
+                fs.face_vertex_counts,
+                fs.face_vertex_indices,
+                color=fs.color,
+                normals=fs.normals,
+                normals_interpolation=fs.normals_interpolation,
+                orientation=fs.orientation,
+                looks=looks,
+            ).GetPrim()
+        record_source(prim, fs)
+        paths.append(path)
+    return paths

@@ -1,0 +1,44 @@
+"""One entry point for geometry: ``load_geometry(path)`` picks the reader by extension.
+
+=================================  ====================================================
+extension                          reader
+=================================  ====================================================
+``.iv`` (ASCII or binary), ``.wrl``  :func:`usd_artbody.readers.inventor.load_inventor`
+``.obj .stl .ply .off .gltf .glb``  :func:`usd_artbody.readers.meshes.load_mesh_file`
+``.usd .usda .usdc .usdz``          :func:`usd_artbody.readers.usd_meshes.load_usd_meshes`
+=================================  ====================================================
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from usd_artbody.errors import InputError
+from usd_artbody.faceset import FaceSet
+
+INVENTOR = (".iv", ".wrl", ".vrml")
+MESHES = (".obj", ".stl", ".ply", ".off", ".gltf", ".glb")
+USD = (".usd", ".usda", ".usdc", ".usdz")
+
+
+def load_geometry(path: str | os.PathLike[str], allow_outside: bool = False) -> list[FaceSet]:
+    """Read the facesets of any supported geometry file (see the module docstring)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("no such file", str(p))
+    ext = p.suffix.lower()
+    if ext in INVENTOR:
+        from usd_artbody.readers.inventor import load_inventor
+
+        return load_inventor(p, allow_outside=allow_outside)
+    if ext in MESHES:
+        from usd_artbody.readers.meshes import load_mesh_file
+
+        return load_mesh_file(p)
+    if ext in USD:
+        from usd_artbody.readers.usd_meshes import load_usd_meshes
+
+        return load_usd_meshes(p)
+    known = " ".join(INVENTOR + MESHES + USD)
+    raise InputError(f"unknown geometry format {ext or '(none)'!r} (known: {known})", str(p))
