@@ -91,8 +91,7 @@ class FaceSet:
         if len(self.face_vertex_counts) and self.face_vertex_counts.min() < 3:
             raise ValueError(f"FaceSet {self.name!r}: a face has fewer than 3 vertices")
         if len(self.face_vertex_indices) and (
-            self.face_vertex_indices.min() < 0
-            or self.face_vertex_indices.max() >= len(self.points)
+            self.face_vertex_indices.min() < 0 or self.face_vertex_indices.max() >= len(self.points)
         ):
             raise ValueError(f"FaceSet {self.name!r}: a face vertex index is out of range")
         if self.orientation not in _ORIENTATIONS:
@@ -146,9 +145,7 @@ class FaceSet:
         -------
         int
         """
-        return int(self.face_vertex_counts.sum(dtype=np.int64)) - 2 * len(
-            self.face_vertex_counts
-        )
+        return int(self.face_vertex_counts.sum(dtype=np.int64)) - 2 * len(self.face_vertex_counts)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Axis-aligned bounding box of the points actually used by faces.

@@ -15,11 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from usd_artbody.readers._inventor_nodes import BUILTIN, FIELD_TYPES, NodeType
+from usd_artbody.readers._inventor_nodes import BUILTIN, FIELD_TYPES, NodeType, declared_type
 from usd_artbody.readers._inventor_tree import (
     MAX_DEPTH,
     InventorError,
     InventorNode,
+    InventorWarning,
     child_segment,
     field_segment,
 )
@@ -29,8 +30,8 @@ _TOKEN = re.compile(
     r'(?:\s+|#[^\n]*)*(?:("(?:[^"\\]|\\.)*")|([{}\[\],~()|=])|([^\s{}\[\],~()|="#]+))?', re.S
 )
 _STRING, _PUNCT, _WORD = 1, 2, 3
-_SPECIAL_IN_LIST = re.compile(r'[#"{}\[~=]')
-_LONE_SIGN = re.compile(r"[+-](?![\d.])")
+_SPECIAL_IN_LIST = ("#", '"', "{", "}", "[", "~", "=")
+_NONBLANK = re.compile(r"[^\s,]")
 _LIST_WORD = re.compile(r"[^\s,]+")
 _INT_TOKEN = re.compile(r"[+-]?(?:0[xX][0-9a-fA-F]+|\d+)\Z")
 _UNESCAPE = re.compile(r"\\(.)", re.S)
@@ -85,22 +86,27 @@ class AsciiParser:
         self.path: list[str] = []
         self.skipped: dict[str, str] = {}
         self._peeked: tuple[int, str, int, int] | None = None
-        self._line, self._line_pos = 1, 0
+        self._line, self._line_pos, self._line_start = 1, 0, 0
 
-    # -- errors -------------------------------------------------------------------------------
+    # -- errors --------------------------------------------------------------------------------
 
     def location(self, pos: int) -> str:
         """``"line L:C"`` (1-based) of a character offset.
 
         Nodes are located in file order, so lines are counted on from the last call.
         """
+        text = self.text
         if pos >= self._line_pos:
-            line = self._line + self.text.count("\n", self._line_pos, pos)
-            self._line, self._line_pos = line, pos
+            last_newline = text.rfind("\n", self._line_pos, pos)
+            if last_newline >= 0:
+                self._line += text.count("\n", self._line_pos, pos)
+                self._line_start = last_newline + 1
+            self._line_pos = pos
+            line, line_start = self._line, self._line_start
         else:
-            line = 1 + self.text.count("\n", 0, pos)
-        column = pos - (self.text.rfind("\n", 0, pos) + 1) + 1
-        return f"line {line}:{column}"
+            line = 1 + text.count("\n", 0, pos)
+            line_start = text.rfind("\n", 0, pos) + 1
+        return f"line {line}:{pos - line_start + 1}"
 
     def error(self, message: str, pos: int) -> InventorError:
         """An InventorError at ``pos`` naming the node being read."""
@@ -108,7 +114,7 @@ class AsciiParser:
             message, self.source, self.location(pos), "/".join(self.path) or "(top level)"
         )
 
-    # -- tokens -------------------------------------------------------------------------------
+    # -- tokens --------------------------------------------------------------------------------
 
     def _scan(self) -> tuple[int, str, int, int]:
         """Read the next token: (kind, text, start, end); kind 0 at end of file."""
@@ -153,21 +159,21 @@ class AsciiParser:
             raise self.error(f"expected {what}, found {self._describe(kind, text)}", start)
         return text, start
 
-    # -- file ---------------------------------------------------------------------------------
+    # -- file ----------------------------------------------------------------------------------
 
     def parse_file(self) -> list[InventorNode]:
         """Parse every top-level node up to the end of the file."""
         roots: list[InventorNode] = []
         counts: dict[str, int] = {}
         while True:
-            kind, text, start = self.peek()
+            kind, _, _ = self.peek()
             if kind == 0:
                 return roots
             node = self.parse_node(counts, allow_null=False)
             if node is not None:
                 roots.append(node)
 
-    # -- nodes --------------------------------------------------------------------------------
+    # -- nodes ---------------------------------------------------------------------------------
 
     def parse_node(
         self, sibling_counts: dict[str, int], *, allow_null: bool, field: str | None = None
@@ -192,13 +198,15 @@ class AsciiParser:
         def_name = None
         if text == "DEF":
             def_name, _ = self.word("a name after DEF")
-            text, start = self.word("a node type after DEF")
+            text, _ = self.word("a node type after DEF")
         node_type = text
         index = self._count(sibling_counts, node_type)
         if len(self.path) >= MAX_DEPTH:
             raise self.error(f"nodes nested deeper than {MAX_DEPTH} levels", start)
-        segment = child_segment(node_type, index) if field is None else field_segment(field, node_type)
-        self.path.append(segment)
+        if field is None:
+            self.path.append(child_segment(node_type, index))
+        else:
+            self.path.append(field_segment(field, node_type))
         try:
             node = self._parse_body(node_type, start)
         finally:
@@ -218,15 +226,15 @@ class AsciiParser:
         brace = self.expect("{")
         spec = BUILTIN.get(node_type)
         node = InventorNode(node_type, location=self.location(start), source=self.source)
-        node.builtin = spec is not None
         kind, text, _ = self.peek()
         if kind == _WORD and text == "fields" and (spec is None or "fields" not in spec.fields):
             self.next()
-            spec = self._parse_declarations(node_type, spec)
+            spec = self._parse_declarations(node_type)
         if spec is None:
             raise self.error(
                 f"unknown node type {node_type!r} (no 'fields [...]' declaration)", start
             )
+        node.builtin = spec.builtin
         if not node.builtin:
             self.skipped.setdefault(node_type, self.location(start))
         ignored: set[str] = set()
@@ -273,7 +281,7 @@ class AsciiParser:
             return True
         return False
 
-    def _parse_declarations(self, node_type: str, spec: NodeType | None) -> NodeType:
+    def _parse_declarations(self, node_type: str) -> NodeType:
         """Read ``[ SFFloat a, MFVec3f b ]`` after ``fields``."""
         self.expect("[")
         fields: dict[str, str] = {}
@@ -291,9 +299,7 @@ class AsciiParser:
                 )
             name, _ = self.word("a field name")
             fields[name] = text
-        if spec is not None:  # a built-in type declared again: keep its own fields and kind
-            return NodeType(node_type, {**spec.fields, **fields}, is_group=spec.is_group)
-        return NodeType(node_type, fields, is_group=True)
+        return declared_type(node_type, fields, is_group=True)
 
     @staticmethod
     def _with_base_fields(spec: NodeType, is_a: Any) -> NodeType:
@@ -305,14 +311,16 @@ class AsciiParser:
             if base_spec is not None:
                 for name, ftype in base_spec.fields.items():
                     fields.setdefault(name, ftype)
-        return NodeType(spec.name, fields, is_group=True)
+        return NodeType(spec.name, fields, is_group=True, builtin=False)
 
     def _skip_connection(self, field_name: str, at: int) -> None:
         """Skip ``= source . field`` after a value; the written value is kept."""
         kind, text, start = self.peek()
         if kind == _WORD and text == "USE":
             self.next()
-            self.word("a name after USE")
+            name, name_at = self.word("a name after USE")
+            if name not in self.defs:
+                raise self.error(f"USE of undefined name {name!r}", name_at)
         elif kind == _WORD:
             self.next()
             if text == "DEF":
@@ -331,6 +339,7 @@ class AsciiParser:
         warnings.warn(
             f"{self.source}:{self.location(at)}: {'/'.join(self.path)}: connection of field "
             f"{field_name!r} ignored; its written value is used",
+            InventorWarning,
             stacklevel=2,
         )
 
@@ -346,7 +355,7 @@ class AsciiParser:
             elif kind == _PUNCT and text == "}":
                 depth -= 1
 
-    # -- values -------------------------------------------------------------------------------
+    # -- values --------------------------------------------------------------------------------
 
     def parse_value(self, ftype: str, field_name: str) -> Any:
         """Parse one field value of Inventor type ``ftype``."""
@@ -462,7 +471,7 @@ class AsciiParser:
             if end < 0:
                 raise self.error(f"'[' of {field_name} is never closed", open_at)
             span = self.text[self.pos : end]
-            if not _SPECIAL_IN_LIST.search(span):
+            if not any(c in span for c in _SPECIAL_IN_LIST):
                 values = self._fast_numbers(base, span)
                 if values is not None:
                     values = self._shape_numbers(base, values, field_name, open_at)
@@ -472,7 +481,7 @@ class AsciiParser:
             return self._slow_numbers(base, field_name, open_at)
         items: list[Any] = []
         while True:
-            kind, text, at = self.peek()
+            kind, text, _ = self.peek()
             if kind == _PUNCT and text == "]":
                 self.next()
                 break
@@ -494,17 +503,23 @@ class AsciiParser:
     @staticmethod
     def _fast_numbers(base: str, span: str) -> np.ndarray | None:
         """Convert a whole bracketed list with numpy; None when it needs a closer look."""
-        if not span.strip(" \t\r\n,"):
-            return np.zeros(0, dtype=np.float64 if base in _FLOAT_WIDTH else np.int64)
-        if _LONE_SIGN.search(span):
+        is_float = base in _FLOAT_WIDTH
+        if not _NONBLANK.search(span):
+            return np.zeros(0, dtype=np.float64 if is_float else np.int64)
+        if not is_float and "+" in span:
             return None
-        dtype = np.float64 if base in _FLOAT_WIDTH else np.int64
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             try:
-                return np.fromstring(span.replace(",", " "), dtype=dtype, sep=" ")
+                values = np.fromstring(
+                    span.replace(",", " "), dtype=np.float64 if is_float else np.int64, sep=" "
+                )
             except (ValueError, DeprecationWarning):
                 return None
+        # numpy reads a lone '-' as 0 in integer lists: every '-' must have made a negative
+        if not is_float and span.count("-") != np.count_nonzero(values < 0):
+            return None
+        return values
 
     def _slow_numbers(self, base: str, field_name: str, open_at: int) -> np.ndarray:
         """Token-by-token conversion of a bracketed list, reporting the first bad value."""

@@ -23,11 +23,14 @@ class NodeType:
         Field name to field type name, in declaration order.
     is_group
         True when the node has children written after its fields.
+    builtin
+        False for a type known only from a ``fields [...]`` declaration in the file.
     """
 
     name: str
     fields: dict[str, str]
     is_group: bool = False
+    builtin: bool = True
 
 
 _SEPARATOR = {
@@ -157,7 +160,7 @@ _NODES: dict[str, dict[str, str]] = {
         "transparency": "MFFloat",
     },
     "BaseColor": {"rgb": "MFColor"},
-    "PackedColor": {"orderedRGBA": "MFUInt32"},
+    "PackedColor": {"orderedRGBA": "MFUInt32", "rgba": "MFUInt32"},  # rgba: V2.0
     "ColorIndex": {"index": "MFInt32"},
     "MaterialBinding": {"value": "SFEnum"},
     "ShapeHints": {
@@ -165,6 +168,7 @@ _NODES: dict[str, dict[str, str]] = {
         "shapeType": "SFEnum",
         "faceType": "SFEnum",
         "creaseAngle": "SFFloat",
+        "hints": "SFBitMask",  # V1.0: (SOLID | ORDERED | CONVEX)
     },
     "Complexity": {"type": "SFEnum", "value": "SFFloat", "textureQuality": "SFFloat"},
     "DrawStyle": {
@@ -208,7 +212,14 @@ _NODES: dict[str, dict[str, str]] = {
     "TextureCoordinateBinding": {"value": "SFEnum"},
     "TextureCoordinateDefault": {},
     "TextureCoordinateEnvironment": {},
-    "TextureCoordinatePlane": {"directionS": "SFVec3f", "directionT": "SFVec3f"},
+    "TextureCoordinatePlane": {
+        "directionS": "SFVec3f",
+        "directionT": "SFVec3f",
+        # V1.0
+        "coord": "SFEnum",
+        "normal": "SFVec3f",
+        "repeatInterval": "SFFloat",
+    },
     "Units": {"units": "SFEnum"},
     # transforms
     "Transform": _TRANSFORM,
@@ -262,6 +273,7 @@ _NODES: dict[str, dict[str, str]] = {
     "PointSet": {**_NON_INDEXED, "numPoints": "SFInt32"},
     "IndexedFaceSet": _INDEXED,
     "IndexedTriangleStripSet": _INDEXED,
+    "IndexedTriangleMesh": _INDEXED,  # V1.0 name of IndexedTriangleStripSet
     "IndexedLineSet": _INDEXED,
     "Text2": _TEXT,
     "Text3": {**_TEXT, "parts": "SFBitMask"},
@@ -403,6 +415,7 @@ SHAPE_TYPES = frozenset(
         "IndexedFaceSet",
         "TriangleStripSet",
         "IndexedTriangleStripSet",
+        "IndexedTriangleMesh",
         "QuadMesh",
     }
 )
@@ -423,3 +436,16 @@ UNSUPPORTED_SHAPES = frozenset(
     }
 )
 """Shapes that make no FaceSet; skipping one is reported with a warning."""
+
+
+def declared_type(name: str, declared: dict[str, str], is_group: bool) -> NodeType:
+    """The node type a file describes with ``fields [...]``.
+
+    A built-in type stays built in when the declaration only repeats its own fields; otherwise
+    (an unknown type, or a type from a newer Inventor written by an older writer, such as a
+    V2.0 file's VertexProperty with an ``alternateRep``) the node is treated as unknown.
+    """
+    spec = BUILTIN.get(name)
+    if spec is not None and all(spec.fields.get(f) == t for f, t in declared.items()):
+        return spec
+    return NodeType(name, dict(declared), is_group=is_group, builtin=False)

@@ -39,6 +39,10 @@ class InventorError(InputError):
     """
 
 
+class InventorWarning(UserWarning):
+    """Something in an Inventor file was skipped or changed while reading it."""
+
+
 @dataclass(eq=False)
 class InventorNode:
     """One node of a parsed Inventor file.
@@ -82,7 +86,10 @@ class InventorNode:
 
     def __repr__(self) -> str:
         named = f" {self.name!r}" if self.name else ""
-        return f"InventorNode({self.type}{named}, {len(self.fields)} fields, {len(self.children)} children)"
+        return (
+            f"InventorNode({self.type}{named}, {len(self.fields)} fields, "
+            f"{len(self.children)} children)"
+        )
 
 
 @dataclass
@@ -133,7 +140,7 @@ def deep_recursion(depth: int = MAX_DEPTH) -> Iterator[None]:
 
     Pure-Python calls do not grow the C stack on CPython 3.11+, so a higher limit is safe.
     """
-    wanted = depth * 4 + 1000
+    wanted = depth * 8 + 2000
     old = sys.getrecursionlimit()
     if old < wanted:
         sys.setrecursionlimit(wanted)

@@ -1,0 +1,353 @@
+"""Parser for binary Open Inventor files (V2.0 and V2.1).
+
+After the header line everything is big-endian 32-bit words, 4-byte aligned; strings are a
+length word and zero-padded bytes. A node is ``[DEF name] type [flags] fields-word fields
+[child-count children]``; values carry no type tags, so the field table of
+:mod:`._inventor_nodes` says how to read each one. MF values are read with one
+``numpy.frombuffer`` each, after checking that the count fits in the bytes left.
+"""
+
+from __future__ import annotations
+
+import struct
+import warnings
+from typing import Any
+
+import numpy as np
+
+from usd_artbody.readers._inventor_nodes import BUILTIN, FIELD_TYPES, NodeType, declared_type
+from usd_artbody.readers._inventor_tree import (
+    MAX_DEPTH,
+    InventorError,
+    InventorNode,
+    InventorWarning,
+    child_segment,
+    field_segment,
+)
+
+_U32 = struct.Struct(">I")
+_FLOAT_WIDTH = {
+    "Float": 1,
+    "Vec2f": 2,
+    "Vec3f": 3,
+    "Color": 3,
+    "Vec4f": 4,
+    "Rotation": 4,
+    "Plane": 4,
+    "Matrix": 16,
+}
+_INT_DTYPE = {
+    "Int32": ">i4",
+    "Long": ">i4",
+    "Short": ">i4",
+    "Bool": ">i4",
+    "UInt32": ">u4",
+    "ULong": ">u4",
+    "UShort": ">u4",
+}
+_FLAG_GROUP = 2
+_FLAG_ENGINE = 1
+_NOT_BUILTIN = 0x40
+_FIELD_IGNORED, _FIELD_CONNECTED, _FIELD_DEFAULT = 1, 2, 4
+
+
+def _text(raw: bytes) -> str:
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        return raw.decode("latin-1")
+
+
+class BinaryParser:
+    """Parse the bytes of one binary Inventor file into root nodes.
+
+    Parameters
+    ----------
+    data
+        The whole file.
+    source
+        File name used in error messages.
+    body_start
+        Offset of the first word after the header.
+    version
+        ``"2.0"`` or ``"2.1"``.
+    """
+
+    def __init__(self, data: bytes, source: str, body_start: int, version: str) -> None:
+        self.data = data
+        self.source = source
+        self.pos = body_start
+        self.v21 = version == "2.1"
+        self.defs: dict[str, InventorNode] = {}
+        self.path: list[str] = []
+        self.skipped: dict[str, str] = {}
+
+    # -- primitives ----------------------------------------------------------------------------
+
+    def error(self, message: str, pos: int | None = None) -> InventorError:
+        """An InventorError at byte ``pos`` naming the node being read."""
+        at = self.pos if pos is None else pos
+        return InventorError(
+            message, self.source, f"byte {at}", "/".join(self.path) or "(top level)"
+        )
+
+    def _need(self, nbytes: int, what: str) -> None:
+        if nbytes > len(self.data) - self.pos:
+            raise self.error(
+                f"{what} needs {nbytes} bytes but only {len(self.data) - self.pos} are left"
+            )
+
+    def u32(self, what: str = "a word") -> int:
+        """Read one unsigned 32-bit word."""
+        self._need(4, what)
+        (value,) = _U32.unpack_from(self.data, self.pos)
+        self.pos += 4
+        return value
+
+    def string(self, what: str = "a string") -> str:
+        """Read a length-prefixed, zero-padded string."""
+        at = self.pos
+        length = self.u32(what)
+        if length > len(self.data) - self.pos:
+            raise self.error(
+                f"{what} of length {length} runs past the end of the file ({len(self.data)} bytes)",
+                at,
+            )
+        raw = self.data[self.pos : self.pos + length]
+        self.pos += (length + 3) & ~3
+        return _text(raw)
+
+    def _array(self, dtype: str, count: int, what: str) -> np.ndarray:
+        itemsize = np.dtype(dtype).itemsize
+        self._need(count * itemsize, what)
+        values = np.frombuffer(self.data, dtype=dtype, count=count, offset=self.pos)
+        self.pos += count * itemsize
+        return values
+
+    # -- file ----------------------------------------------------------------------------------
+
+    def parse_file(self) -> list[InventorNode]:
+        """Parse every top-level node up to the end of the file."""
+        roots: list[InventorNode] = []
+        counts: dict[str, int] = {}
+        while self.pos < len(self.data):
+            if len(self.data) - self.pos < 4:
+                raise self.error(f"{len(self.data) - self.pos} stray bytes after the last node")
+            if self.data[self.pos : self.pos + 4] == b"\0\0\0\0":
+                # zero padding after the last node is tolerated; anything else is not
+                if any(self.data[self.pos :]):
+                    raise self.error("expected a node, found an empty type name")
+                break
+            node = self.parse_node(counts, allow_null=False)
+            if node is not None:
+                roots.append(node)
+        return roots
+
+    # -- nodes ---------------------------------------------------------------------------------
+
+    def parse_node(
+        self, sibling_counts: dict[str, int], *, allow_null: bool, field: str | None = None
+    ) -> InventorNode | None:
+        """Parse one node, ``USE name`` or (if allowed) ``NULL``."""
+        start = self.pos
+        text = self.string("a node type")
+        if text == "NULL" and allow_null:
+            return None
+        if text == "USE":
+            at = self.pos
+            name = self.string("a name after USE")
+            node = self.defs.get(name)
+            if node is None:
+                raise self.error(f"USE of undefined name {name!r}", at)
+            sibling_counts[node.type] = sibling_counts.get(node.type, 0) + 1
+            return node
+        def_name = None
+        if text == "DEF":
+            def_name = self.string("a name after DEF")
+            text = self.string("a node type after DEF")
+        node_type = text
+        if not node_type or not node_type.isprintable():
+            raise self.error(f"bad node type name {node_type!r}", start)
+        index = sibling_counts.get(node_type, 0)
+        sibling_counts[node_type] = index + 1
+        if len(self.path) >= MAX_DEPTH:
+            raise self.error(f"nodes nested deeper than {MAX_DEPTH} levels", start)
+        self.path.append(
+            child_segment(node_type, index) if field is None else field_segment(field, node_type)
+        )
+        try:
+            node = self._parse_body(node_type, start)
+        finally:
+            self.path.pop()
+        node.name = def_name
+        if def_name is not None:
+            self.defs[def_name] = node
+        return node
+
+    def _parse_body(self, node_type: str, start: int) -> InventorNode:
+        spec = BUILTIN.get(node_type)
+        node = InventorNode(node_type, location=f"byte {start}", source=self.source)
+        if self.v21:
+            flags = self.u32("the node flags")
+            if flags & _FLAG_ENGINE:
+                raise self.error(f"engine {node_type!r}: engines are not supported", start)
+            if flags & ~(_FLAG_ENGINE | _FLAG_GROUP):
+                raise self.error(f"bad node flags 0x{flags:x} for {node_type}", start)
+            is_group = bool(flags & _FLAG_GROUP)
+        else:
+            is_group = spec is not None and spec.is_group
+        if not self.v21 and spec is not None and not spec.fields:
+            count, fieldflags = 0, 0  # V2.0 writes no fields word for field-less types
+        else:
+            word_at = self.pos
+            word = self.u32("the fields word")
+            count, fieldflags = word & 0xFF, (word >> 8) & 0xFF
+            if word >> 16 or fieldflags & ~_NOT_BUILTIN:
+                raise self.error(f"bad fields word 0x{word:08x} for {node_type}", word_at)
+        if fieldflags & _NOT_BUILTIN:
+            spec = self._parse_declarations(node_type, count, is_group)
+            node.builtin = spec.builtin
+            if not spec.builtin:
+                self.skipped.setdefault(node_type, f"byte {start}")
+        if spec is None:
+            raise self.error(
+                f"unknown node type {node_type!r} (not built in, and no field descriptions)",
+                start,
+            )
+        ignored: set[str] = set()
+        for _ in range(count):
+            at = self.pos
+            name = self.string("a field name")
+            ftype = spec.fields.get(name)
+            if ftype is None:
+                raise self.error(f"{node_type} has no field {name!r}", at)
+            node.fields[name] = self.parse_value(ftype, name)
+            flags_at = self.pos
+            flags = self.u32("the field flags")
+            if flags & ~(_FIELD_IGNORED | _FIELD_CONNECTED | _FIELD_DEFAULT):
+                raise self.error(f"bad flags 0x{flags:x} on field {name}", flags_at)
+            if flags & _FIELD_IGNORED:
+                ignored.add(name)
+            if flags & _FIELD_CONNECTED:
+                self._skip_connection(name, at)
+        node.ignored = frozenset(ignored)
+        if is_group:
+            at = self.pos
+            nchildren = self.u32("the child count")
+            if nchildren * 8 > len(self.data) - self.pos:  # a child takes at least 8 bytes
+                raise self.error(
+                    f"{node_type} claims {nchildren} children, more than the bytes left hold", at
+                )
+            counts: dict[str, int] = {}
+            for _ in range(nchildren):
+                child = self.parse_node(counts, allow_null=False)
+                if child is not None:
+                    node.children.append(child)
+        return node
+
+    def _skip_connection(self, field_name: str, at: int) -> None:
+        """Skip the source node and output name of a connected field; the value is kept."""
+        self.parse_node({}, allow_null=False, field=f"{field_name}=")
+        self.string("the name of the connected output")
+        warnings.warn(
+            f"{self.source}:byte {at}: {'/'.join(self.path)}: connection of field "
+            f"{field_name!r} ignored; its written value is used",
+            InventorWarning,
+            stacklevel=2,
+        )
+
+    def _parse_declarations(self, node_type: str, count: int, is_group: bool) -> NodeType:
+        fields: dict[str, str] = {}
+        for _ in range(count):
+            at = self.pos
+            ftype = self.string("a field type")
+            if ftype not in FIELD_TYPES:
+                raise self.error(f"unknown field type {ftype!r} declared by {node_type}", at)
+            fields[self.string("a field name")] = ftype
+        return declared_type(node_type, fields, is_group)
+
+    # -- values --------------------------------------------------------------------------------
+
+    def parse_value(self, ftype: str, field_name: str) -> Any:
+        """Read one field value of Inventor type ``ftype``."""
+        base = ftype[2:]
+        if ftype.startswith("SF"):
+            return self._single(base, field_name)
+        at = self.pos
+        count = self.u32(f"the value count of {field_name}")
+        width = _FLOAT_WIDTH.get(base)
+        if width is not None:
+            values = self._array(">f4", count * width, f"{count} values of {field_name}")
+            if base == "Matrix":
+                return values.astype(np.float64).reshape(-1, 4, 4)
+            values = values.astype(np.float32)
+            return values if width == 1 else values.reshape(-1, width)
+        if base == "Time":
+            return self._array(">f8", count, f"{count} values of {field_name}").astype(np.float64)
+        dtype = _INT_DTYPE.get(base)
+        if dtype is not None:
+            values = self._array(dtype, count, f"{count} values of {field_name}")
+            if base == "Bool":
+                return values != 0
+            return values.astype(np.uint32 if dtype == ">u4" else np.int32)
+        if count * 4 > len(self.data) - self.pos:
+            raise self.error(f"{field_name} claims {count} values, more than the bytes left", at)
+        if base == "Node":
+            nodes = []
+            for i in range(count):
+                node = self.parse_node({}, allow_null=True, field=f"{field_name}[{i}]")
+                if node is not None:
+                    nodes.append(node)
+            return nodes
+        return [self._single(base, field_name) for _ in range(count)]
+
+    def _single(self, base: str, field_name: str) -> Any:
+        width = _FLOAT_WIDTH.get(base)
+        if width is not None:
+            values = self._array(">f4", width, field_name)
+            if base == "Matrix":
+                return values.astype(np.float64).reshape(4, 4)
+            return float(values[0]) if width == 1 else tuple(float(v) for v in values)
+        dtype = _INT_DTYPE.get(base)
+        if dtype is not None:
+            value = int(self._array(dtype, 1, field_name)[0])
+            if base == "Short":
+                value = (value + 2**15) % 2**16 - 2**15
+            elif base == "UShort":
+                value &= 0xFFFF
+            return bool(value) if base == "Bool" else value
+        if base in ("String", "Name", "Enum"):
+            return self.string(f"the value of {field_name}")
+        if base == "BitMask":
+            flags = []
+            while True:
+                flag = self.string(f"a flag of {field_name}")
+                if not flag:
+                    return tuple(flags)
+                flags.append(flag)
+        if base == "Node":
+            return self.parse_node({}, allow_null=True, field=field_name)
+        if base == "Image":
+            return self._image(field_name)
+        if base == "Time":
+            return float(self._array(">f8", 1, field_name)[0])
+        if base == "Trigger":
+            return None
+        raise self.error(f"fields of type SF{base} are not supported ({field_name})")
+
+    def _image(self, field_name: str) -> tuple[int, int, int, np.ndarray]:
+        at = self.pos
+        width = self.u32("the image width")
+        height = self.u32("the image height")
+        components = self.u32("the image components")
+        if components > 4:
+            raise self.error(f"bad image size {width} x {height} x {components}", at)
+        count = width * height
+        if self.v21:
+            nbytes = count * components
+            pixels = self._array(">u1", nbytes, f"the pixels of {field_name}").copy()
+            self._need(-nbytes % 4, "the image padding")
+            self.pos += -nbytes % 4
+        else:
+            pixels = self._array(">u4", count, f"the pixels of {field_name}").astype(np.uint32)
+        return width, height, components, pixels
