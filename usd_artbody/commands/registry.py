@@ -117,7 +117,11 @@ def all_commands() -> list[Command]:
 
 def _load() -> None:
     # Importing the command modules registers their commands.
-    from usd_artbody.commands import body_commands, geometry_commands  # noqa: F401
+    from usd_artbody.commands import (  # noqa: F401
+        binding_commands,
+        body_commands,
+        geometry_commands,
+    )
 
 
 def _limit_pair(text: str) -> tuple[float, float]:

@@ -100,8 +100,25 @@ def build_parser() -> argparse.ArgumentParser:
     registry.add_arguments(p, imp)
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
 
+    b = registry.get("bind")
+    p = sub.add_parser(
+        "bind",
+        help=b.help,
+        description=b.description + ". Writes a new "
+        "stage: the skeleton's body with the bound pieces under its joints.",
+    )
+    registry.add_arguments(p, b)
+    p.add_argument(
+        "--skeleton",
+        required=True,
+        metavar="SKELETON",
+        help="a template (human20, quadruped), a skeleton JSON file, a body stage, "
+        "an Inventor model whose hierarchy is a skeleton, or a glTF/GLB skin",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
+
     for cmd in registry.all_commands():
-        if cmd.name in ("new-body", "import"):
+        if cmd.name in ("new-body", "import", "bind"):
             continue
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
         p.add_argument("stage", metavar="STAGE", help="the stage to edit")
@@ -272,6 +289,23 @@ def cmd_import(args) -> int:
     return 0
 
 
+def cmd_bind(args) -> int:
+    from pxr import Sdf, Usd
+
+    from usd_artbody.authoring import save_layer
+    from usd_artbody.commands import Editor, registry
+    from usd_artbody.skeleton_sources import body_on_stage
+
+    cmd = registry.get("bind")
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    stage = Usd.Stage.Open(layer)
+    body_on_stage(stage, args.skeleton)
+    result = Editor(stage).run("bind", **{p.name: getattr(args, p.name) for p in cmd.params})
+    out = save_layer(layer, args.output)
+    print(f"{out}: {result.message}")
+    return 0
+
+
 def cmd_export_skeleton(args) -> int:
     from usd_artbody.authoring import atomic_output, open_stage
     from usd_artbody.body import Body
@@ -305,6 +339,7 @@ _HANDLERS = {
     "check": cmd_check,
     "export-skeleton": cmd_export_skeleton,
     "import": cmd_import,
+    "bind": cmd_bind,
 }
 
 

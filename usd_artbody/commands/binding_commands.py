@@ -1,0 +1,120 @@
+"""The binding commands: ``bind`` (undoable: it rewrites the body) and ``bind-report`` (a
+dry run that only reports)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from usd_artbody.authoring import atomic_output
+from usd_artbody.binding.bind import BindOptions, bind_facesets
+from usd_artbody.binding.preprocessing import skeleton_array
+from usd_artbody.binding.report import dumps
+from usd_artbody.binding.report import report_text as render_report
+from usd_artbody.binding.stage_writer import write_binding
+from usd_artbody.commands.registry import Param, Result, command
+from usd_artbody.errors import ArtBodyError
+from usd_artbody.readers.geometry import load_geometry
+from usd_artbody.rig import Rig
+
+_PARAMS = [
+    Param(
+        "geometry",
+        "path",
+        "the geometry to bind (any format 'import' reads)",
+        positional=True,
+        required=True,
+        metavar="GEOMETRY",
+    ),
+    Param(
+        "mode",
+        "choice",
+        "how case-3 facesets are split",
+        default="general",
+        choices=("general", "paper"),
+    ),
+    Param(
+        "calibrate",
+        "choice",
+        "calibration of the skeleton onto the geometry (eq. 3)",
+        default="axis",
+        choices=("axis", "uniform", "none"),
+    ),
+    Param("no_calibrate", "bool", "skeleton and geometry are already aligned (= --calibrate none)"),
+    Param(
+        "thickness", "float", "element box radius as a fraction of its link length", default=0.25
+    ),
+    Param("keep_primitives", "bool", "keep whole Inventor primitives as implicit USD prims"),
+    Param("report", "path", "write the binding report as JSON here", metavar="REPORT.json"),
+    Param("report_text", "path", "write the binding report as text here", metavar="REPORT.txt"),
+]
+
+
+def _run(ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text_path):
+    options = BindOptions(
+        mode=mode or "general",
+        calibration="none" if no_calibrate else (calibrate or "axis"),
+        thickness=0.25 if thickness is None else float(thickness),
+    )
+    if options.thickness <= 0:
+        raise ArtBodyError("bind: --thickness must be > 0")
+    facesets = load_geometry(geometry)
+    body = ctx.body
+    rig = Rig.from_body(body)
+    result = bind_facesets(facesets, skeleton_array(rig), options)
+    for path, text in (
+        (report, lambda: dumps(result, options)),
+        (report_text_path, lambda: render_report(result, options)),
+    ):
+        if path:
+            with atomic_output(path) as tmp:
+                Path(tmp).write_text(text(), encoding="utf-8")
+    return body, result, options
+
+
+def _summary(result, geometry) -> str:
+    c = result.case_counts()
+    return (
+        f"bound {len(result.facesets)} facesets from {geometry} to {result.skeleton.count} "
+        f"joints: {len(result.pieces)} pieces (case 1: {c['one-to-one']}, case 2: "
+        f"{c['many-to-one']}, case 3 split: {c['split']})"
+    )
+
+
+@command(
+    "bind",
+    "bind geometry to the body's skeleton (the paper's skin-skeleton binding)",
+    [*_PARAMS[:5], *_PARAMS[5:]],
+    group="Binding",
+)
+def bind(
+    ctx, geometry, mode, calibrate, no_calibrate, thickness, keep_primitives, report, report_text
+) -> Result:
+    body, result, _ = _run(
+        ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text
+    )
+    ctx.touch(body.path, deep=True)
+    paths = write_binding(ctx.stage, body, result, keep_primitives=bool(keep_primitives))
+    return Result(
+        _summary(result, geometry),
+        {
+            "pieces": len(paths),
+            "cases": result.case_counts(),
+            "splits": result.splits,
+            "paths": [str(p) for p in paths],
+        },
+    )
+
+
+@command(
+    "bind-report",
+    "run the binding without changing the stage and report it",
+    [*_PARAMS[:5], *_PARAMS[6:]],
+    group="Binding",
+)
+def bind_report(
+    ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text
+) -> Result:
+    _, result, options = _run(
+        ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text
+    )
+    return Result(render_report(result, options), {"cases": result.case_counts()})

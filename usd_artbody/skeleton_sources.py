@@ -1,0 +1,68 @@
+"""Where a skeleton can come from, for ``artbody bind --skeleton`` and ``artbody new --from``:
+
+- a template name (``human20``, ``quadruped``);
+- an ``artbody-skeleton`` JSON file;
+- a USD stage holding a body (its joints are copied);
+- an Inventor model whose hierarchy is a skeleton (the SGI robots: every ``X motion``
+  Separator a joint) — :mod:`usd_artbody.readers.inventor_skeleton`;
+- a glTF/GLB skin — :mod:`usd_artbody.readers.gltf`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pxr import Sdf, Usd
+
+from usd_artbody.body import Body
+from usd_artbody.errors import InputError
+from usd_artbody.skeleton_spec import TEMPLATES, SkeletonSpec, build_body, load_skeleton_file
+from usd_artbody.skeleton_spec import load_template as _template
+
+USD_EXT = (".usd", ".usda", ".usdc", ".usdz")
+
+
+def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
+    """The SkeletonSpec a reference names, or None when it is a body stage."""
+    if ref in TEMPLATES:
+        return _template(ref)
+    p = Path(ref)
+    ext = p.suffix.lower()
+    if not p.is_file():
+        raise InputError(
+            f"no such skeleton (not a file, nor a template: {', '.join(TEMPLATES)})", ref
+        )
+    if ext == ".json":
+        return load_skeleton_file(p)
+    if ext in USD_EXT:
+        return None
+    if ext in (".iv", ".wrl"):
+        from usd_artbody.readers.inventor_skeleton import inventor_skeleton
+
+        return inventor_skeleton(p).spec
+    if ext in (".gltf", ".glb"):
+        from usd_artbody.readers.gltf import gltf_skeleton_spec
+
+        return gltf_skeleton_spec(p)
+    raise InputError(f"unknown skeleton format {ext!r}", ref)
+
+
+def body_on_stage(stage: Usd.Stage, ref: str) -> Body:
+    """Put the skeleton *ref* names on *stage* (its edit layer) and return the body."""
+    spec = skeleton_spec_of(ref)
+    if spec is not None:
+        return build_body(stage, spec)
+    from usd_artbody.authoring import open_stage
+
+    src = open_stage(ref)
+    body = Body.find(src)
+    layer = stage.GetEditTarget().GetLayer()
+    src_layer = src.GetRootLayer()
+    for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond"):
+        if src_layer.pseudoRoot.HasInfo(key):
+            layer.pseudoRoot.SetInfo(key, src_layer.pseudoRoot.GetInfo(key))
+    flat = src.Flatten()
+    if not Sdf.CopySpec(flat, body.path, layer, body.path):
+        raise InputError(f"cannot copy the body {body.path}", ref)
+    layer.defaultPrim = body.path.name
+    return Body.find(stage, body.path)
