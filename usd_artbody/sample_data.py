@@ -176,9 +176,10 @@ def tube_mesh(
     lengths = np.linalg.norm(ends - origins, axis=1)
     live = lengths > 0
     n = int(live.sum())
-    # Each capsule has ~ 2 * around * (along + 2 caps + 1) triangles; along = around / 2.
+    # A capsule with 2-ring caps has 2 * around * (along + 5) triangles; along = around / 2,
+    # so around**2 + 10 * around per capsule.
     per = triangles / max(n, 1)
-    around = max(6, int(np.sqrt(per / 1.5)))
+    around = max(6, int(np.round((-10 + np.sqrt(100 + 4 * per)) / 2)))
     along = max(2, around // 2)
     out = []
     for g, members in enumerate(groups):

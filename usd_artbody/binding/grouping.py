@@ -15,13 +15,18 @@ Boxes overlap much more than skin and bone belong together, so for every remaini
   does not compete for it (distance to the segment, joint boundaries respected; at most
   ``sample`` faces are measured, evenly strided).
 
-The fit is ``f_ij = c_ij * a_ij``. Two rules, rows first, then columns:
+A bone's fair share of skin grows with its length, so the share is compared with the bone's
+share of the length of the competing bones: ``a'_ij = a_ij / (l_j / sum l)``, and the fit is
+``f_ij = c_ij * min(1, a'_ij)``: 1 for a bone wholly inside skin that is mostly its own,
+near 0 for a bone that crosses the box of a faceset without any skin of its own there (a leg
+bone passing through the box of a faceset holding the arms). Two rules, rows first, then
+columns:
 
 1. **rows**: a faceset keeps the elements with ``f_ij >= keep * max_j f_ij`` (``keep`` = 0.25).
    A faceset that contains no bone at all (all ``f_ij = 0``: an eye, a shoulder cap) keeps its
    single element with the largest ``a_ij``: the bone its surface is nearest to.
 2. **columns** (the grouping proper): an element kept by several facesets stays with those
-   that fit it at least ``share`` = 0.5 times as well as the best of them; a worse-fitting
+   that fit it at least ``share`` = 0.7 times as well as the best of them; a worse-fitting
    faceset gives it up, unless it is that faceset's only element. So a bone goes with the skin
    modelled for it (the collar for the clavicles, the hips for the pelvis), while several
    facesets that are each wholly on one element (head, eyes, lips on the head) all stay.
@@ -70,7 +75,7 @@ def grouping_test(
     faces: FacesetArray,
     margin: float = 0.15,
     keep: float = 0.25,
-    share: float = 0.5,
+    share: float = 0.7,
     sample: int = 20_000,
 ) -> tuple[np.ndarray, list[dict]]:
     """Apply the grouping heuristic to an overlap table; returns the new table and, per row,
@@ -104,7 +109,11 @@ def grouping_test(
         a[competing] = np.bincount(near, weights=w, minlength=len(sub)) / max(
             float(w.sum()), 1e-300
         )
-        fit = c * a
+        length = np.linalg.norm(skel.ends[cand] - skel.origins[cand], axis=1)
+        fair = length / max(float(length[competing].sum()), 1e-300)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = np.where(fair > 0, a / fair, np.where(a > 0, 1.0, 0.0))
+        fit = c * np.minimum(1.0, rel)
         if fit.max() > 0:
             chosen = cand[fit >= keep * fit.max()]
             rule = "fit"
