@@ -76,6 +76,7 @@ from __future__ import annotations
 import os
 import re
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -107,6 +108,7 @@ __all__ = [
     "InventorWarning",
     "load_inventor",
     "read_inventor_scene",
+    "traverse_inventor",
 ]
 
 InventorError.__module__ = __name__
@@ -248,15 +250,70 @@ def load_inventor(
     InventorWarning
         For nodes skipped (NURBS, text, unknown types...) and dropped degenerate faces.
     """
+    facesets, messages = _load(path_or_file, allow_outside, max_points, None)
+    for message in messages:
+        warnings.warn(message, InventorWarning, stacklevel=2)
+    return facesets
+
+
+NodeVisitor = Callable[[InventorNode, str, np.ndarray], None]
+"""``visit(node, node_path, matrix)``: see :func:`traverse_inventor`."""
+
+
+def traverse_inventor(
+    path_or_file: str | os.PathLike[str] | IO[bytes],
+    visit: NodeVisitor,
+    *,
+    allow_outside: bool = False,
+    max_points: int = DEFAULT_MAX_POINTS,
+) -> list[FaceSet]:
+    """:func:`load_inventor`, calling ``visit`` at every node the traversal reaches.
+
+    Parameters
+    ----------
+    path_or_file, allow_outside, max_points
+        As for :func:`load_inventor`.
+    visit
+        Called as ``visit(node, node_path, matrix)`` when the traversal reaches ``node``,
+        before it is applied (parents before children, in traversal order): ``node_path``
+        is the path FaceSets use (see the module docstring), ``matrix`` the 4x4 world matrix
+        in effect there (row-vector convention; read-only, do not modify). A node reached
+        several times (``USE``, ``Array``...) is visited once per path.
+
+    Returns
+    -------
+    list of FaceSet
+        What :func:`load_inventor` returns.
+
+    Raises
+    ------
+    InventorError
+        As :func:`load_inventor`; an exception raised by ``visit`` propagates.
+
+    Warns
+    -----
+    InventorWarning
+        As :func:`load_inventor`.
+    """
+    facesets, messages = _load(path_or_file, allow_outside, max_points, visit)
+    for message in messages:
+        warnings.warn(message, InventorWarning, stacklevel=2)
+    return facesets
+
+
+def _load(
+    path_or_file: str | os.PathLike[str] | IO[bytes],
+    allow_outside: bool,
+    max_points: int,
+    visit: NodeVisitor | None,
+) -> tuple[list[FaceSet], list[str]]:
     data, source = _read_input(path_or_file)
     with deep_recursion(), np.errstate(all="ignore"):
         scene = _parse_bytes(data, source)
         root_dir = Path(source).resolve().parent if _is_file(source) else Path.cwd().resolve()
-        traversal = _Traversal(root_dir, allow_outside, max_points)
+        traversal = _Traversal(root_dir, allow_outside, max_points, visit)
         facesets = traversal.run(scene)
-    for message in traversal.messages(source):
-        warnings.warn(message, InventorWarning, stacklevel=2)
-    return facesets
+    return facesets, traversal.messages(source)
 
 
 inventor_loaders = {"iv": load_inventor}
@@ -512,8 +569,15 @@ _Names = list[list[str | None]]
 class _Traversal:
     """Walks a scene as Inventor's render traversal would, collecting FaceSets."""
 
-    def __init__(self, root_dir: Path, allow_outside: bool, max_points: int) -> None:
+    def __init__(
+        self,
+        root_dir: Path,
+        allow_outside: bool,
+        max_points: int,
+        visit: NodeVisitor | None = None,
+    ) -> None:
         self.root_dir = root_dir
+        self.visit = visit
         self.allow_outside = allow_outside
         self.max_points = max_points
         self.facesets: list[FaceSet] = []
@@ -667,6 +731,8 @@ class _Traversal:
             )
         if len(path) > MAX_DEPTH:
             raise self._error(node, path, f"nodes nested deeper than {MAX_DEPTH} levels")
+        if self.visit is not None:
+            self.visit(node, "/".join(path), state.matrix)
         t = node.type
         if not node.builtin:
             alternate = node.fields.get("alternateRep")
