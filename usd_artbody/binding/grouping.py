@@ -19,8 +19,9 @@ A bone's fair share of skin grows with its length, so the share is compared with
 share of the length of the competing bones: ``a'_ij = a_ij / (l_j / sum l)``, and the fit is
 ``f_ij = c_ij * min(1, a'_ij)``: 1 for a bone wholly inside skin that is mostly its own,
 near 0 for a bone that crosses the box of a faceset without any skin of its own there (a leg
-bone passing through the box of a faceset holding the arms). Two rules, rows first, then
-columns:
+bone passing through the box of a faceset holding the arms). A joint without a link (a root
+placed on its first child) neither competes for skin nor fits any, unless no element has a
+link. Two rules, rows first, then columns:
 
 1. **rows**: a faceset keeps the elements with ``f_ij >= keep * max_j f_ij`` (``keep`` = 0.25).
    A faceset that contains no bone at all (all ``f_ij = 0``: an eye, a shoulder cap) keeps its
@@ -99,7 +100,9 @@ def grouping_test(
         centres = faces.face_centres[i]
         areas = faces.face_areas[i]
         step = max(1, len(centres) // sample)
-        inside = np.nonzero(c > 0)[0]
+        length = np.linalg.norm(skel.ends[cand] - skel.origins[cand], axis=1)
+        # Joints without a link (a root placed on its first child) do not compete with bones.
+        inside = np.nonzero((c > 0) & ((length > 0) | (length.max() == 0)))[0]
         competing = inside if len(inside) else np.arange(len(cand))
         sub = cand[competing]
         gs, ge = guards(skel.parents, sub)
@@ -109,10 +112,9 @@ def grouping_test(
         a[competing] = np.bincount(near, weights=w, minlength=len(sub)) / max(
             float(w.sum()), 1e-300
         )
-        length = np.linalg.norm(skel.ends[cand] - skel.origins[cand], axis=1)
         fair = length / max(float(length[competing].sum()), 1e-300)
         with np.errstate(divide="ignore", invalid="ignore"):
-            rel = np.where(fair > 0, a / fair, np.where(a > 0, 1.0, 0.0))
+            rel = np.where(fair > 0, a / fair, np.where((a > 0) & (length.max() == 0), 1.0, 0.0))
         fit = c * np.minimum(1.0, rel)
         if fit.max() > 0:
             chosen = cand[fit >= keep * fit.max()]

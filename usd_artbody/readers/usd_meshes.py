@@ -1,0 +1,556 @@
+"""USD geometry to FaceSets: Mesh prims (split by their GeomSubsets) and implicit shapes.
+
+:func:`load_usd_meshes` walks a stage (instance proxies included, so instanced meshes are read
+once per instance) and returns world-space FaceSets:
+
+- **Mesh**: points, ``faceVertexCounts`` / ``faceVertexIndices`` at the requested time, carried
+  to world space by ``UsdGeom.XformCache`` (normals by the inverse transpose). ``normals``
+  come from ``primvars:normals`` if authored, else the ``normals`` attribute, with their
+  interpolation (``varying`` read as ``vertex``); ``primvars:displayColor`` gives ``color``
+  (constant) or ``colors`` (uniform, vertex, faceVarying; ``color`` is then the first) —
+  indexed primvars are flattened. ``orientation`` is the mesh's, flipped when the world matrix
+  mirrors (negative determinant), since the mirror is baked into the points. A Mesh without
+  face subsets keeps all its points, in order, unused ones included.
+- **GeomSubsets** (``elementType = "face"``) of one family split a Mesh: one FaceSet per
+  subset, its faces in the subset's ``indices`` order (face ``i`` of the FaceSet is mesh face
+  ``indices[i]``), and one more, named after the mesh, for the faces in no subset (omitted
+  when empty). Their points are the mesh points their faces use, in mesh order. The family is
+  ``subset_family`` if given, else the only family the mesh has, else ``materialBind`` if
+  present, else the first in alphabetical order (with a :class:`UsdMeshWarning`).
+- **Cube, Sphere, Cylinder, Cone** are tessellated (below) and carry ``primitive = {"type",
+  "size" | "radius" [, "height", "axis"], "matrix"}`` with ``matrix`` the 4x4 world matrix
+  (row-vector convention, as ``GfMatrix4d``), so a caller may keep them implicit.
+  Tessellation, in the prim's own space, faces counter-clockwise seen from outside:
+  Cube: 8 corners, 6 quads. Sphere: poles on Z, :data:`SPHERE_SLICES` (24) slices and
+  :data:`SPHERE_STACKS` (12) stacks: triangle fans at the poles, quads between (288 faces,
+  266 points). Cylinder: :data:`ROUND_SIDES` (24) side quads and two caps of 24 triangles
+  round a centre point (72 faces, 50 points). Cone: apex at +height/2 on the axis, 24 side
+  triangles and a base of 24 triangles round a centre point (48 faces, 26 points). ``axis``
+  X / Y map the Z-axis shape by the cyclic permutations (x, y, z) -> (z, x, y) / (y, z, x).
+  ``extent`` is ignored.
+
+Names are prim names (a subset's own name), made unique with ``_1``, ``_2``... suffixes;
+``node_path`` is the prim path, ``PRIM:SUBSET`` for a subset; ``group_path`` the names of the
+enclosing prims, root first (for a subset, the mesh's name last).
+
+Other gprims (Capsule, Plane, Points, curves, NURBS...) are skipped with a warning. Malformed
+topology (counts and indices that disagree, faces of fewer than 3 vertices, indices out of
+range, subset indices out of range) raises :class:`UsdMeshError` naming the layer and the prim;
+a primvar of the wrong size is dropped with a :class:`UsdMeshWarning`.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom
+
+from usd_artbody.errors import InputError
+from usd_artbody.faceset import FaceSet
+from usd_artbody.readers.meshes import face_corners, unique_names
+
+SPHERE_SLICES = 24
+"""Segments round the sphere's Z axis."""
+SPHERE_STACKS = 12
+"""Bands of the sphere from pole to pole."""
+ROUND_SIDES = 24
+"""Sides of tessellated cylinders and cones."""
+
+_IMPLICIT = ("Cube", "Sphere", "Cylinder", "Cone")
+
+
+class UsdMeshError(InputError):
+    """A USD mesh or shape could not be read; names the layer and the prim."""
+
+
+class UsdMeshWarning(UserWarning):
+    """Something on a USD stage was skipped while reading its geometry."""
+
+
+def load_usd_meshes(
+    path_or_stage: str | os.PathLike[str] | Usd.Stage,
+    time: Usd.TimeCode | float = Usd.TimeCode.Default(),  # noqa: B008 (immutable value)
+    *,
+    subset_family: str | None = None,
+) -> list[FaceSet]:
+    """Read every Mesh and implicit Cube/Sphere/Cylinder/Cone of a stage as world FaceSets.
+
+    Parameters
+    ----------
+    path_or_stage
+        A USD file (``.usd``, ``.usda``, ``.usdc``, ``.usdz``) or an open stage.
+    time
+        The time code at which points, transforms and primvars are read.
+    subset_family
+        The GeomSubset family that splits meshes (see the module docstring for the default).
+
+    Returns
+    -------
+    list of FaceSet
+        In stage traversal order (subsets of a mesh in their child order, then the remainder),
+        with unique names.
+
+    Raises
+    ------
+    UsdMeshError
+        If the file cannot be opened, or a Mesh or subset is malformed.
+
+    Warns
+    -----
+    UsdMeshWarning
+        For skipped gprims, empty meshes and badly sized primvars.
+    """
+    stage, source = _open(path_or_stage)
+    time = time if isinstance(time, Usd.TimeCode) else Usd.TimeCode(float(time))
+    reader = _Reader(stage, source, time, subset_family)
+    predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
+    for prim in Usd.PrimRange.Stage(stage, predicate):
+        reader.read(prim)
+    for name, fs in zip(
+        unique_names([f.name for f in reader.facesets]), reader.facesets, strict=True
+    ):
+        fs.name = name
+    for message in reader.messages():
+        warnings.warn(message, UsdMeshWarning, stacklevel=2)
+    return reader.facesets
+
+
+def _open(path_or_stage: str | os.PathLike[str] | Usd.Stage) -> tuple[Usd.Stage, str]:
+    if isinstance(path_or_stage, Usd.Stage):
+        layer = path_or_stage.GetRootLayer()
+        return path_or_stage, layer.realPath or layer.identifier
+    source = os.fspath(path_or_stage)
+    if not Path(source).is_file():
+        raise UsdMeshError("no such file", source)
+    try:
+        stage = Usd.Stage.Open(source, Usd.Stage.LoadAll)
+    except Tf.ErrorException as exc:
+        first = str(exc).strip().splitlines()
+        raise UsdMeshError(f"cannot open as USD: {first[-1] if first else exc}", source) from exc
+    if stage is None:
+        raise UsdMeshError("cannot open as USD", source)
+    return stage, source
+
+
+def _world_matrix(cache: UsdGeom.XformCache, prim: Usd.Prim) -> np.ndarray:
+    return np.array(cache.GetLocalToWorldTransform(prim), dtype=np.float64).reshape(4, 4)
+
+
+def _to_world(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    return points @ matrix[:3, :3] + matrix[3, :3]
+
+
+class _Reader:
+    def __init__(
+        self, stage: Usd.Stage, source: str, time: Usd.TimeCode, family: str | None
+    ) -> None:
+        self.stage = stage
+        self.source = source
+        self.time = time
+        self.family = family
+        self.cache = UsdGeom.XformCache(time)
+        self.facesets: list[FaceSet] = []
+        self.skipped: dict[str, tuple[int, str]] = {}
+        self.notes: list[str] = []
+
+    def messages(self) -> list[str]:
+        out = [f"{self.source}: {note}" for note in self.notes]
+        for type_name, (count, first) in self.skipped.items():
+            out.append(f"{self.source}: skipped {count} {type_name} prim(s), first {first}")
+        return out
+
+    def error(self, message: str, prim_path: Sdf.Path | str) -> UsdMeshError:
+        return UsdMeshError(message, self.source, None, str(prim_path))
+
+    def read(self, prim: Usd.Prim) -> None:
+        if prim.IsA(UsdGeom.Mesh):
+            self._mesh(UsdGeom.Mesh(prim))
+        elif prim.GetTypeName() in _IMPLICIT and prim.IsA(UsdGeom.Gprim):
+            self._implicit(prim)
+        elif prim.IsA(UsdGeom.Gprim):
+            count, first = self.skipped.get(prim.GetTypeName(), (0, str(prim.GetPath())))
+            self.skipped[prim.GetTypeName()] = (count + 1, first)
+
+    # -- meshes ---------------------------------------------------------------------------------
+
+    def _mesh(self, mesh: UsdGeom.Mesh) -> None:
+        prim = mesh.GetPrim()
+        path = prim.GetPath()
+        t = self.time
+        points = _array(mesh.GetPointsAttr().Get(t), np.float64).reshape(-1, 3)
+        counts = _array(mesh.GetFaceVertexCountsAttr().Get(t), np.int64)
+        indices = _array(mesh.GetFaceVertexIndicesAttr().Get(t), np.int64)
+        if len(counts) == 0:
+            self.notes.append(f"mesh {path} has no faces; skipped")
+            return
+        if int(counts.sum()) != len(indices):
+            raise self.error(
+                f"faceVertexCounts add up to {int(counts.sum())}, there are {len(indices)} "
+                "faceVertexIndices",
+                path,
+            )
+        if counts.min() < 3:
+            face = int(np.argmax(counts < 3))
+            raise self.error(f"face {face} has {counts[face]} vertices (needs 3)", path)
+        if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
+            bad = int(np.argmax((indices < 0) | (indices >= len(points))))
+            raise self.error(
+                f"faceVertexIndices[{bad}] = {indices[bad]} is out of range ({len(points)} points)",
+                path,
+            )
+        if not np.isfinite(points).all():
+            raise self.error("points are not finite", path)
+        matrix = _world_matrix(self.cache, prim)
+        linear = matrix[:3, :3]
+        world = _to_world(points, matrix)
+        orientation = mesh.GetOrientationAttr().Get(t) or UsdGeom.Tokens.rightHanded
+        if np.linalg.det(linear) < 0:
+            orientation = "leftHanded" if orientation == "rightHanded" else "rightHanded"
+        sizes = {
+            "constant": 1,
+            "uniform": len(counts),
+            "vertex": len(points),
+            "varying": len(points),
+            "faceVarying": len(indices),
+        }
+        normals = self._normals(mesh, sizes, linear)
+        display = self._primvar(mesh.GetDisplayColorPrimvar(), sizes, path, "displayColor")
+        base = dict(
+            source_file=self.source,
+            orientation=str(orientation),
+        )
+        ancestors = tuple(str(p.name) for p in path.GetParentPath().GetPrefixes())
+        starts = np.cumsum(counts) - counts
+        subsets = self._subsets(mesh)
+        if not subsets:
+            color, colors = _split_colors(display)
+            self.facesets.append(
+                FaceSet(
+                    name=prim.GetName(),
+                    points=world,
+                    face_vertex_counts=counts,
+                    face_vertex_indices=indices,
+                    color=color,
+                    normals=normals[0] if normals else None,
+                    normals_interpolation=normals[1] if normals else None,
+                    node_path=str(path),
+                    group_path=ancestors,
+                    colors=colors[0] if colors else None,
+                    colors_interpolation=colors[1] if colors else None,
+                    **base,
+                )
+            )
+            return
+        in_subset = np.zeros(len(counts), dtype=bool)
+        parts: list[tuple[str, str, tuple[str, ...], np.ndarray]] = []
+        for subset in subsets:
+            faces = _array(subset.GetIndicesAttr().Get(t), np.int64)
+            if len(faces) and (faces.min() < 0 or faces.max() >= len(counts)):
+                raise self.error(
+                    f"subset face index out of range ({len(counts)} faces)",
+                    subset.GetPath(),
+                )
+            in_subset[faces] = True
+            name = subset.GetPrim().GetName()
+            parts.append((name, f"{path}:{name}", (*ancestors, prim.GetName()), faces))
+        rest = np.flatnonzero(~in_subset)
+        if len(rest):
+            parts.append((prim.GetName(), str(path), ancestors, rest))
+        for name, node_path, group_path, faces in parts:
+            corners = face_corners(starts[faces], counts[faces])
+            corner_points = indices[corners]
+            used = np.unique(corner_points)
+            pick = {"constant": None, "uniform": faces, "vertex": used, "faceVarying": corners}
+            sub_normals = _pick(normals, pick)
+            color, colors = _split_colors(_pick(display, pick))
+            self.facesets.append(
+                FaceSet(
+                    name=name,
+                    points=world[used],
+                    face_vertex_counts=counts[faces],
+                    face_vertex_indices=np.searchsorted(used, corner_points),
+                    color=color,
+                    normals=sub_normals[0] if sub_normals else None,
+                    normals_interpolation=sub_normals[1] if sub_normals else None,
+                    node_path=node_path,
+                    group_path=group_path,
+                    colors=colors[0] if colors else None,
+                    colors_interpolation=colors[1] if colors else None,
+                    **base,
+                )
+            )
+
+    def _subsets(self, mesh: UsdGeom.Mesh) -> list[UsdGeom.Subset]:
+        subsets = [
+            s
+            for s in UsdGeom.Subset.GetAllGeomSubsets(UsdGeom.Imageable(mesh.GetPrim()))
+            if s.GetElementTypeAttr().Get() == UsdGeom.Tokens.face
+        ]
+        if not subsets:
+            return []
+        families = sorted({s.GetFamilyNameAttr().Get() or "" for s in subsets})
+        family = self.family
+        if family is None:
+            if len(families) == 1:
+                family = families[0]
+            else:
+                family = "materialBind" if "materialBind" in families else families[0]
+                others = ", ".join(repr(f) for f in families if f != family)
+                self.notes.append(
+                    f"mesh {mesh.GetPath()}: split by subset family {family!r}, ignoring {others}"
+                )
+        return [s for s in subsets if (s.GetFamilyNameAttr().Get() or "") == family]
+
+    def _normals(
+        self, mesh: UsdGeom.Mesh, sizes: dict[str, int], linear: np.ndarray
+    ) -> tuple[np.ndarray, str] | None:
+        path = mesh.GetPath()
+        primvar = UsdGeom.PrimvarsAPI(mesh.GetPrim()).GetPrimvar("normals")
+        if primvar and primvar.HasAuthoredValue():
+            found = self._primvar(primvar, sizes, path, "primvars:normals")
+        else:
+            values = mesh.GetNormalsAttr().Get(self.time)
+            found = None
+            if values is not None and len(values):
+                interp = str(mesh.GetNormalsInterpolation())
+                found = self._sized(_array(values, np.float64), interp, sizes, path, "normals")
+        if found is None:
+            return None
+        values, interpolation = found
+        try:
+            values = values @ np.linalg.inv(linear).T
+        except np.linalg.LinAlgError:
+            self.notes.append(f"mesh {path}: singular world matrix; normals dropped")
+            return None
+        lengths = np.linalg.norm(values, axis=1, keepdims=True)
+        values = np.divide(values, lengths, out=values, where=lengths > 0)
+        return values, interpolation
+
+    def _primvar(
+        self, primvar: UsdGeom.Primvar, sizes: dict[str, int], path: Sdf.Path, what: str
+    ) -> tuple[np.ndarray, str] | None:
+        if not primvar or not primvar.HasAuthoredValue():
+            return None
+        values = primvar.ComputeFlattened(self.time)
+        if values is None or len(values) == 0:
+            return None
+        interp = str(primvar.GetInterpolation())
+        return self._sized(_array(values, np.float64), interp, sizes, path, what)
+
+    def _sized(
+        self,
+        values: np.ndarray,
+        interpolation: str,
+        sizes: dict[str, int],
+        path: Sdf.Path,
+        what: str,
+    ) -> tuple[np.ndarray, str] | None:
+        values = values.reshape(-1, 3) if values.size % 3 == 0 else values
+        if interpolation not in sizes or values.ndim != 2 or len(values) != sizes[interpolation]:
+            self.notes.append(
+                f"mesh {path}: {what} has {len(values)} values for {interpolation!r} "
+                "interpolation; dropped"
+            )
+            return None
+        return values, "vertex" if interpolation == "varying" else interpolation
+
+    # -- implicit shapes ----------------------------------------------------------------------
+
+    def _implicit(self, prim: Usd.Prim) -> None:
+        t = self.time
+        kind = prim.GetTypeName()
+        path = prim.GetPath()
+        params: dict[str, Any]
+        if kind == "Cube":
+            size = float(UsdGeom.Cube(prim).GetSizeAttr().Get(t))
+            points, counts, indices = cube(size)
+            params = {"size": size}
+        elif kind == "Sphere":
+            radius = float(UsdGeom.Sphere(prim).GetRadiusAttr().Get(t))
+            points, counts, indices = sphere(radius)
+            params = {"radius": radius}
+        else:
+            shape = UsdGeom.Cylinder(prim) if kind == "Cylinder" else UsdGeom.Cone(prim)
+            radius = float(shape.GetRadiusAttr().Get(t))
+            height = float(shape.GetHeightAttr().Get(t))
+            axis = str(shape.GetAxisAttr().Get(t))
+            maker = cylinder if kind == "Cylinder" else cone
+            points, counts, indices = maker(radius, height, axis)
+            params = {"radius": radius, "height": height, "axis": axis}
+        if not all(np.isfinite(v) for v in params.values() if isinstance(v, float)):
+            raise self.error(f"{kind} has a non-finite size", path)
+        matrix = _world_matrix(self.cache, prim)
+        display = UsdGeom.Gprim(prim).GetDisplayColorPrimvar()
+        color = None
+        if display and display.HasAuthoredValue():
+            values = display.ComputeFlattened(t)
+            if values is not None and len(values):
+                c = values[0]
+                color = (float(c[0]), float(c[1]), float(c[2]))
+        orientation = "leftHanded" if np.linalg.det(matrix[:3, :3]) < 0 else "rightHanded"
+        self.facesets.append(
+            FaceSet(
+                name=prim.GetName(),
+                points=_to_world(points, matrix),
+                face_vertex_counts=counts,
+                face_vertex_indices=indices,
+                color=color,
+                orientation=orientation,
+                source_file=self.source,
+                node_path=str(path),
+                group_path=tuple(str(p.name) for p in path.GetParentPath().GetPrefixes()),
+                primitive={"type": kind, **params, "matrix": matrix},
+            )
+        )
+
+
+def _array(value: Any, dtype: type) -> np.ndarray:
+    if value is None:
+        return np.zeros(0, dtype=dtype)
+    return np.asarray(value, dtype=dtype)
+
+
+def _pick(
+    primvar: tuple[np.ndarray, str] | None, pick: dict[str, np.ndarray | None]
+) -> tuple[np.ndarray, str] | None:
+    """Restrict a (values, interpolation) primvar to a subset's faces / points / corners."""
+    if primvar is None:
+        return None
+    values, interpolation = primvar
+    index = pick[interpolation]
+    return (values if index is None else values[index]), interpolation
+
+
+def _split_colors(
+    display: tuple[np.ndarray, str] | None,
+) -> tuple[tuple[float, float, float] | None, tuple[np.ndarray, str] | None]:
+    """(color, (colors, interpolation)) from a displayColor primvar."""
+    if display is None or len(display[0]) == 0:
+        return None, None
+    values, interpolation = display
+    first = (float(values[0, 0]), float(values[0, 1]), float(values[0, 2]))
+    if interpolation == "constant" or np.all(values == values[0]):
+        return first, None
+    return first, (values, interpolation)
+
+
+# -- tessellation of implicit shapes (prim space, axis Z unless given) ----------------------------
+
+
+def _on_axis(points: np.ndarray, axis: str) -> np.ndarray:
+    """Map a Z-axis shape to ``axis`` by a cyclic permutation (a rotation)."""
+    if axis == "X":
+        return points[:, [2, 0, 1]]
+    if axis == "Y":
+        return points[:, [1, 2, 0]]
+    return points
+
+
+def _ring(radius: float, z: float, sides: int) -> np.ndarray:
+    angle = np.arange(sides) * (2.0 * np.pi / sides)
+    return np.stack([radius * np.cos(angle), radius * np.sin(angle), np.full(sides, z)], axis=1)
+
+
+def _faces(blocks: Iterable[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    blocks = [b for b in blocks if len(b)]
+    counts = np.concatenate([np.full(len(b), b.shape[1], dtype=np.int32) for b in blocks])
+    return counts, np.concatenate([b.ravel() for b in blocks]).astype(np.int32)
+
+
+def cube(size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tessellate a USD Cube of edge ``size`` centred on the origin: 8 points, 6 quads.
+
+    Returns
+    -------
+    (points, counts, indices)
+        (8, 3) float64, (6,) and (24,) int32.
+    """
+    h = size / 2.0
+    points = np.array(
+        [[x, y, z] for z in (-h, h) for y in (-h, h) for x in (-h, h)], dtype=np.float64
+    )  # corner k has x = bit 0, y = bit 1, z = bit 2
+    quads = np.array(
+        [
+            [0, 2, 3, 1],  # -z
+            [4, 5, 7, 6],  # +z
+            [0, 4, 6, 2],  # -x
+            [1, 3, 7, 5],  # +x
+            [0, 1, 5, 4],  # -y
+            [2, 6, 7, 3],  # +y
+        ]
+    )
+    counts, indices = _faces([quads])
+    return points, counts, indices
+
+
+def sphere(radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tessellate a USD Sphere: poles on Z, fans at the poles, quads between.
+
+    Returns
+    -------
+    (points, counts, indices)
+        266 points and 288 faces at the default resolution.
+    """
+    s, stacks = SPHERE_SLICES, SPHERE_STACKS
+    polar = np.arange(1, stacks) * (np.pi / stacks)
+    rings = [_ring(radius * np.sin(t), radius * np.cos(t), s) for t in polar]
+    points = np.concatenate([[[0.0, 0.0, radius]], *rings, [[0.0, 0.0, -radius]]])
+    j = np.arange(s)
+    nxt = (j + 1) % s
+    south = len(points) - 1
+
+    def ring(k: int, col: np.ndarray) -> np.ndarray:
+        return 1 + k * s + col
+
+    top = np.stack([np.zeros(s, dtype=np.int64), ring(0, j), ring(0, nxt)], axis=1)
+    quads = [
+        np.stack([ring(k, j), ring(k + 1, j), ring(k + 1, nxt), ring(k, nxt)], axis=1)
+        for k in range(stacks - 2)
+    ]
+    bottom = np.stack([np.full(s, south), ring(stacks - 2, nxt), ring(stacks - 2, j)], axis=1)
+    counts, indices = _faces([top, *quads, bottom])
+    return points, counts, indices
+
+
+def cylinder(radius: float, height: float, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tessellate a USD Cylinder centred on the origin: side quads, two fan caps.
+
+    Returns
+    -------
+    (points, counts, indices)
+        50 points and 72 faces at the default resolution.
+    """
+    n, h = ROUND_SIDES, height / 2.0
+    points = np.concatenate(
+        [_ring(radius, -h, n), _ring(radius, h, n), [[0.0, 0.0, h], [0.0, 0.0, -h]]]
+    )
+    j = np.arange(n)
+    nxt = (j + 1) % n
+    sides = np.stack([j, nxt, n + nxt, n + j], axis=1)
+    top = np.stack([np.full(n, 2 * n), n + j, n + nxt], axis=1)
+    bottom = np.stack([np.full(n, 2 * n + 1), nxt, j], axis=1)
+    counts, indices = _faces([sides, top, bottom])
+    return _on_axis(points, axis), counts, indices
+
+
+def cone(radius: float, height: float, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Tessellate a USD Cone centred on the origin, apex at +height/2: side and base fans.
+
+    Returns
+    -------
+    (points, counts, indices)
+        26 points and 48 faces at the default resolution.
+    """
+    n, h = ROUND_SIDES, height / 2.0
+    points = np.concatenate([_ring(radius, -h, n), [[0.0, 0.0, h], [0.0, 0.0, -h]]])
+    j = np.arange(n)
+    nxt = (j + 1) % n
+    sides = np.stack([j, nxt, np.full(n, n)], axis=1)
+    base = np.stack([np.full(n, n + 1), nxt, j], axis=1)
+    counts, indices = _faces([sides, base])
+    return _on_axis(points, axis), counts, indices
