@@ -41,7 +41,7 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
 
         return inventor_skeleton(p).spec
     if ext in (".gltf", ".glb"):
-        from usd_artbody.readers.gltf import gltf_skeleton_spec
+        from usd_artbody.readers.gltf_skeleton import gltf_skeleton_spec
 
         return gltf_skeleton_spec(p)
     raise InputError(f"unknown skeleton format {ext!r}", ref)

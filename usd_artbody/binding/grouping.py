@@ -6,10 +6,10 @@ Boxes overlap much more than skin and bone belong together, so for every remaini
 (faceset i, element j) we measure how well they fit, from both sides:
 
 - **bone in skin** ``c_ij``: the fraction of element j's link segment that lies inside the
-  *core* of faceset i's box: the box shrunk on each side by ``margin`` = 15 % of its extent on
-  that axis, but by no more than 15 % of its median extent (a long limb is not trimmed at its
-  ends by more than a fraction of its girth). A bone that only touches the faceset's edge, as
-  a neighbouring limb does at a joint, scores low;
+  *core* of faceset i's box: the box shrunk on each side by ``margin`` = 15 % of the faceset's
+  thickness (its smallest extent, or 5 % of its largest if it is flat) — as much as a
+  neighbouring limb pokes into it at a joint, and no more, so a long limb or a whole body is not
+  trimmed of its ends. A bone that only touches the faceset's edge scores low;
 - **skin on bone** ``a_ij``: the fraction of faceset i's surface area whose nearest element is
   j, among the candidates whose bone lies (partly) inside i's core — a bone outside the skin
   does not compete for it (distance to the segment, joint boundaries respected; at most
@@ -31,6 +31,12 @@ link. Two rules, rows first, then columns:
    faceset gives it up, unless it is that faceset's only element. So a bone goes with the skin
    modelled for it (the collar for the clavicles, the hips for the pelvis), while several
    facesets that are each wholly on one element (head, eyes, lips on the head) all stay.
+
+The data's characteristics decide first: a faceset whose box holds most of the skeleton
+(``whole_skin`` = 60 % of all bones lie mostly inside it) is a *whole skin*, one mesh around
+the body as a glTF character is, not a part of a modelled figure. Its candidates are simply
+the bones lying (even partly) inside its box; the split assigns its faces. The rules below are for
+parts.
 
 On the paper's example (see tests and docs/binding.md): the upper body contains the two spine
 elements wholly, and most of its surface is nearest to them; the clavicles' and shoulders'
@@ -77,6 +83,7 @@ def grouping_test(
     margin: float = 0.15,
     keep: float = 0.25,
     share: float = 0.7,
+    whole_skin: float = 0.6,
     sample: int = 20_000,
 ) -> tuple[np.ndarray, list[dict]]:
     """Apply the grouping heuristic to an overlap table; returns the new table and, per row,
@@ -92,8 +99,22 @@ def grouping_test(
             info.update(kept=cand.tolist(), rule="single candidate")
             details.append(info)
             continue
+        whole = bone_in_box(skel.origins, skel.ends, faces.mins[i], faces.maxs[i])
+        if np.mean(whole >= 0.5) >= whole_skin:
+            # A whole skin (one mesh around most of the skeleton), not a part: every bone
+            # lying mostly inside it is its own; the split decides which faces go where.
+            chosen = cand[whole[cand] > 0]
+            if len(chosen) == 0:
+                chosen = cand
+            out[i, chosen] = 1
+            fits[i, cand] = whole[cand]
+            info.update(
+                kept=chosen.tolist(), rule="whole skin", boneInBox=np.round(whole[cand], 4).tolist()
+            )
+            details.append(info)
+            continue
         ext = faces.maxs[i] - faces.mins[i]
-        trim = margin * np.minimum(ext, np.median(ext))
+        trim = margin * np.minimum(ext, max(float(ext.min()), 0.05 * float(ext.max())))
         core_lo = faces.mins[i] + trim
         core_hi = faces.maxs[i] - trim
         c = bone_in_box(skel.origins[cand], skel.ends[cand], core_lo, core_hi)

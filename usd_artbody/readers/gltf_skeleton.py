@@ -1,0 +1,49 @@
+"""A skeleton spec from a glTF/GLB skin: joints at their bind positions in the skinned mesh's
+space (so skeleton and geometry line up without calibration), links estimated by
+:mod:`usd_artbody.link_estimation` from the joints and the mesh."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from pxr import Tf
+
+from usd_artbody.link_estimation import estimate_tails
+from usd_artbody.readers.gltf import GltfSkin, load_gltf_skin
+from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+
+
+def skin_points(skin: GltfSkin) -> np.ndarray:
+    """All skinned mesh points of the skin (bind space)."""
+    pts = [m.faceset.points for m in skin.meshes]
+    return np.concatenate(pts) if pts else np.zeros((0, 3))
+
+
+def gltf_skeleton_spec(path: str | os.PathLike[str], skin: int = 0) -> SkeletonSpec:
+    """Joints of a glTF skin as ball joints (the root free) at their bind positions."""
+    sk = load_gltf_skin(path, skin)
+    return skeleton_spec_from_skin(sk, Path(path).stem)
+
+
+def skeleton_spec_from_skin(sk: GltfSkin, name: str = "Body") -> SkeletonSpec:
+    pos = sk.bind_world[:, :3, 3]
+    pts = skin_points(sk)
+    tails = estimate_tails(pos, sk.parents, pts)
+    ext = (pts if len(pts) else pos).max(axis=0) - (pts if len(pts) else pos).min(axis=0)
+    up = "Z" if ext[2] > ext[1] and ext[2] >= ext[0] else "Y"
+    forward = (0.0, -1.0, 0.0) if up == "Z" else (0.0, 0.0, 1.0)
+    spec = SkeletonSpec(Tf.MakeValidIdentifier(name.capitalize() or "Body"), [], up, 1.0, forward)
+    for i, jname in enumerate(sk.joint_names):
+        p = int(sk.parents[i])
+        spec.joints.append(
+            JointSpec(
+                jname,
+                None if p < 0 else sk.joint_names[p],
+                tuple(pos[i].tolist()),
+                "free" if p < 0 else "ball",
+                tail=tuple(tails[i].tolist()),
+            )
+        )
+    return spec
