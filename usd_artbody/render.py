@@ -30,8 +30,9 @@ VIEWS = {  # azimuth about the up axis, elevation (degrees)
 }
 
 _CUBE_PTS = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-_CUBE_FACES = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4],
-                        [1, 5, 7, 3]])
+_CUBE_FACES = np.array(
+    [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
+)
 
 
 def palette(key: str | int) -> tuple[float, float, float]:
@@ -86,8 +87,11 @@ def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
         world = pts @ m[:3, :3] + m[3, :3]
         if color_by == "joint":
             j = _joint_of(prim)
-            color = palette(int(j.GetAttribute(S.JOINT_ID).Get() or 0) * 7 + 3) if j else (
-                0.7, 0.7, 0.7)
+            color = (
+                palette(int(j.GetAttribute(S.JOINT_ID).Get() or 0) * 7 + 3)
+                if j
+                else (0.7, 0.7, 0.7)
+            )
         elif color_by == "faceset":
             src = prim.GetAttribute(S.SOURCE_FACESET)
             color = palette(src.Get() if src and src.Get() else prim.GetName())
@@ -112,8 +116,10 @@ def _skeleton_lines(stage: Usd.Stage, time: float | None) -> list[tuple[np.ndarr
     q, t = read_local(body, rig, time)
     origin, end = rig.link_points(rig.world_matrices(q, t))
     lines = [(origin[i], end[i]) for i in range(rig.count)]
-    lines += [(origin[rig.parents[i]] if rig.parents[i] >= 0 else origin[i], origin[i])
-              for i in range(rig.count)]
+    lines += [
+        (origin[rig.parents[i]] if rig.parents[i] >= 0 else origin[i], origin[i])
+        for i in range(rig.count)
+    ]
     return lines
 
 
@@ -130,8 +136,9 @@ def _basis(view: str, up_axis: str) -> np.ndarray:
     return m
 
 
-def draw(stage: Usd.Stage, ax, time: float | None, view: str, color_by: str, skeleton: bool,
-         limits=None):
+def draw(
+    stage: Usd.Stage, ax, time: float | None, view: str, color_by: str, skeleton: bool, limits=None
+):
     """Draw the stage at *time* on a matplotlib axes; returns the 2D limits used."""
     from matplotlib.collections import LineCollection, PolyCollection
 
@@ -160,8 +167,9 @@ def draw(stage: Usd.Stage, ax, time: float | None, view: str, color_by: str, ske
         d = np.concatenate(depth)
         order = np.argsort(d)
         cols = np.concatenate(colors)[order]
-        pc = PolyCollection([polys[i] for i in order], facecolors=cols, edgecolors=cols,
-                            linewidths=0.2)
+        pc = PolyCollection(
+            [polys[i] for i in order], facecolors=cols, edgecolors=cols, linewidths=0.2
+        )
         ax.add_collection(pc)
     pts2 = [np.concatenate(polys)] if polys else []
     if skeleton:

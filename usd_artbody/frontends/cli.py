@@ -90,6 +90,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.json")
 
+    p = sub.add_parser(
+        "export-skel", help="write the body as UsdSkel (SkelRoot, Skeleton, SkelAnimation, "
+        "skinned meshes)", description="write the body as UsdSkel (SkelRoot, Skeleton, "
+        "SkelAnimation, and the bound skin as meshes with per-vertex influences) to its own file",
+    )
+    p.add_argument("stage", metavar="STAGE")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.usda|.usdc|.usdz")
+
     imp = registry.get("import")
     p = sub.add_parser(
         "import",
@@ -306,6 +314,15 @@ def cmd_bind(args) -> int:
     return 0
 
 
+def cmd_export_skel(args) -> int:
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.usdskel import export_usdskel
+
+    out = export_usdskel(open_stage(args.stage), args.output)
+    print(f"{out}: UsdSkel form of {args.stage}")
+    return 0
+
+
 def cmd_export_skeleton(args) -> int:
     from usd_artbody.authoring import atomic_output, open_stage
     from usd_artbody.body import Body
@@ -339,6 +356,7 @@ _HANDLERS = {
     "check": cmd_check,
     "export-skeleton": cmd_export_skeleton,
     "import": cmd_import,
+    "export-skel": cmd_export_skel,
     "bind": cmd_bind,
 }
 

@@ -1,0 +1,84 @@
+"""The UsdSkel form: Pixar's own UsdSkel.BakeSkinning of our export reproduces the world
+points of the rigid Xform form, at rest and at every time code."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel
+
+from tests.conftest import run_cli
+from usd_artbody.commands import Editor
+from usd_artbody.mesh_authoring import author_facesets
+from usd_artbody.sample_data import procedural_human
+from usd_artbody.validation import validate
+
+
+def _xform_world_points(stage: Usd.Stage, time) -> dict[str, np.ndarray]:
+    cache = UsdGeom.XformCache(time)
+    out = {}
+    for prim in stage.Traverse():
+        if prim.IsA(UsdGeom.Mesh):
+            m = np.array(cache.GetLocalToWorldTransform(prim)).T
+            pts = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(time), dtype=np.float64)
+            out[prim.GetName()] = pts @ m[:3, :3].T + m[:3, 3]
+    return out
+
+
+@pytest.fixture
+def bound_human(tmp_path: Path) -> Path:
+    geo = tmp_path / "geo.usda"
+    g = Usd.Stage.CreateNew(str(geo))
+    UsdGeom.SetStageUpAxis(g, "Y")
+    author_facesets(g, Sdf.Path("/Geom"), procedural_human(merge={
+        "l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}))
+    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
+    g.Save()
+    path = tmp_path / "bound.usda"
+    stage = Usd.Stage.CreateNew(str(path))
+    ed = Editor(stage)
+    ed.run("new-body", template="human20")
+    ed.run("bind", geometry=str(geo))
+    for t, (elbow, shoulder, spine) in enumerate([(0, 0, 0), (-60, 20, 10), (-120, 45, -15)]):
+        ed.run("pose", joint="l_elbow", values=[elbow], time=t + 1)
+        ed.run("pose", joint="l_shoulder", values=[0, shoulder, shoulder], time=t + 1)
+        ed.run("pose", joint="spine", values=[spine, 0, spine], time=t + 1)
+    ed.run("set-root", translate=[0.5, 0, 0], rotate=[0, 30, 0])
+    stage.SetStartTimeCode(1)
+    stage.SetEndTimeCode(3)
+    stage.Save()
+    return path
+
+
+def test_bake_skinning_reproduces_xform_form(bound_human: Path, tmp_path: Path) -> None:
+    out = tmp_path / "skel.usda"
+    r = run_cli("export-skel", bound_human, "-o", out)
+    assert r.code == 0, r
+    skel_stage = Usd.Stage.Open(str(out))
+    assert validate(skel_stage) == []
+    # Bake a copy with Pixar's C++ (it rewrites the file under test otherwise).
+    baked_path = tmp_path / "baked.usda"
+    shutil.copy(out, baked_path)
+    baked = Usd.Stage.Open(str(baked_path))
+    root = UsdSkel.Root(baked.GetDefaultPrim())
+    assert UsdSkel.BakeSkinning(root, Gf.Interval(1, 3))
+    xform = Usd.Stage.Open(str(bound_human))
+    for t in (1.0, 2.0, 3.0):
+        ref = _xform_world_points(xform, t)
+        got = _xform_world_points(baked, t)
+        assert set(got) == set(ref) and len(ref) >= 18
+        for name, pts in ref.items():
+            scale = max(1.0, float(np.abs(pts).max()))
+            assert np.abs(got[name] - pts).max() <= 1e-5 * scale, (name, t)
+
+
+def test_usdz_package(bound_human: Path, tmp_path: Path) -> None:
+    out = tmp_path / "skel.usdz"
+    assert run_cli("export-skel", bound_human, "-o", out).code == 0
+    stage = Usd.Stage.Open(str(out))
+    skel = UsdSkel.Skeleton(stage.GetPrimAtPath("/Human/Skel"))
+    assert len(skel.GetJointsAttr().Get()) == 20
+    assert validate(stage) == []

@@ -1,0 +1,198 @@
+"""The UsdSkel form of a body: a SkelRoot with a Skeleton, a SkelAnimation and the bound skin
+as Meshes with ``SkelBindingAPI``, for DCCs and deformation.
+
+The Xform form (joint prims with Mesh children) is the document; the UsdSkel form is derived
+from it and written to its own file (``artbody export-skel``), so the body is never drawn
+twice. Mapping:
+
+- joints, in depth-first order: ``Skeleton.joints`` tokens are the joint paths below the body
+  (``pelvis/spine/chest``); ``restTransforms`` are the joints' rest local matrices;
+  ``bindTransforms`` their rest matrices in skeleton space (the body's space);
+- the SkelRoot carries the body's own xformOps (the paper's ObjRoot);
+- animation: every time code at which any joint's translate/orient is sampled becomes a time
+  sample of ``translations``/``rotations``/``scales`` (one array per time, written through Sdf
+  in one change block);
+- skin: every Mesh (implicit prims are tessellated) under a joint becomes a Mesh under
+  ``<SkelRoot>/Geom`` with its points in skeleton space at rest and **per-vertex** influences:
+  ``primvars:skel:jointIndices`` (its joint) and ``jointWeights`` (1), one influence per point
+  for rigid parts; vertex interpolation, because Blender ignores constant (rigid) bindings.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
+
+from usd_artbody import schema as S
+from usd_artbody.authoring import atomic_output, has_api
+from usd_artbody.body import Body
+from usd_artbody.errors import ArtBodyError
+from usd_artbody.mesh_authoring import unique_names
+from usd_artbody.rig import Rig, read_local
+from usd_artbody.rotations import rigid_matrix
+
+
+def _gf_matrices(m: np.ndarray) -> Vt.Matrix4dArray:
+    """Column-vector matrices (n, 4, 4) as Gf (row-vector) matrices."""
+    return Vt.Matrix4dArray.FromNumpy(np.ascontiguousarray(np.transpose(m, (0, 2, 1))))
+
+
+def joint_tokens(rig: Rig) -> list[str]:
+    """UsdSkel joint paths: names from the top joint down, ``/``-separated."""
+    tokens: list[str] = []
+    for i, name in enumerate(rig.names):
+        p = rig.parents[i]
+        tokens.append(name if p < 0 else f"{tokens[p]}/{name}")
+    return tokens
+
+
+def _animated_times(stage: Usd.Stage, rig: Rig) -> list[float]:
+    times: set[float] = set()
+    for p in rig.paths:
+        prim = stage.GetPrimAtPath(p)
+        for op in ("xformOp:translate", "xformOp:orient"):
+            attr = prim.GetAttribute(op)
+            if attr:
+                times.update(attr.GetTimeSamples())
+    return sorted(times)
+
+
+def _skin_meshes(stage: Usd.Stage, body: Body, rig: Rig):
+    """(name, points in body space at rest, counts, indices, joint index, colour) per mesh."""
+    index = {p: i for i, p in enumerate(rig.paths)}
+    world = rig.fk(rig.rest_dofs(), space="body")
+    out = []
+    for prim in Usd.PrimRange(body.prim):
+        if not prim.IsA(UsdGeom.Gprim):
+            continue
+        parent = prim.GetParent()
+        while parent and str(parent.GetPath()) not in index and parent != body.prim:
+            parent = parent.GetParent()
+        if not parent or parent == body.prim:
+            continue
+        j = index[str(parent.GetPath())]
+        if prim.IsA(UsdGeom.Mesh):
+            mesh = UsdGeom.Mesh(prim)
+            pts = np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64)
+            counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())
+            idx = np.asarray(mesh.GetFaceVertexIndicesAttr().Get())
+        else:
+            from usd_artbody.readers.usd_meshes import load_usd_meshes  # tessellates
+
+            fs = [f for f in load_usd_meshes(stage) if f.node_path == str(prim.GetPath())]
+            if not fs:
+                continue
+            inv = np.linalg.inv(np.array(UsdGeom.XformCache().GetLocalToWorldTransform(
+                parent)).T)
+            pts = fs[0].points @ inv[:3, :3].T + inv[:3, 3]
+            counts, idx = fs[0].face_vertex_counts, fs[0].face_vertex_indices
+        # Points relative to the joint (plus any xform between joint and mesh) -> body space.
+        rel = np.array(UsdGeom.XformCache().ComputeRelativeTransform(prim, parent)[0]).T
+        m = world[j] @ rel
+        body_pts = pts @ m[:3, :3].T + m[:3, 3]
+        dc = UsdGeom.Gprim(prim).GetDisplayColorAttr().Get()
+        out.append((prim.GetName(), body_pts, counts, idx, j, dc))
+    return out
+
+
+def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) -> Sdf.Path:
+    """Write the UsdSkel form of *src*'s body into *dst*; returns the SkelRoot path."""
+    body = Body.find(src, body_path)
+    rig = Rig.from_body(body)
+    if rig.count == 0:
+        raise ArtBodyError(f"{src.GetRootLayer().identifier}: the body has no joints")
+    for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond",
+                "startTimeCode", "endTimeCode"):
+        if src.GetRootLayer().pseudoRoot.HasInfo(key):
+            dst.GetRootLayer().pseudoRoot.SetInfo(key, src.GetRootLayer().pseudoRoot.GetInfo(key))
+    root_path = Sdf.Path.absoluteRootPath.AppendChild(body.name)
+    root = UsdSkel.Root.Define(dst, root_path)
+    Usd.ModelAPI(root.GetPrim()).SetKind(Kind.Tokens.component)
+    dst.SetDefaultPrim(root.GetPrim())
+    # The body's own transform goes on the SkelRoot.
+    xf = UsdGeom.Xformable(root.GetPrim())
+    xf.AddTransformOp().Set(Gf.Matrix4d(*np.asarray(body.root_transform()).T.reshape(-1)))
+    tokens = joint_tokens(rig)
+    skel = UsdSkel.Skeleton.Define(dst, root_path.AppendChild("Skel"))
+    skel.CreateJointsAttr(Vt.TokenArray(tokens))
+    skel.CreateJointNamesAttr(Vt.TokenArray(rig.names))
+    rest_local = rigid_matrix(rig.rest_orient, rig.rest_translate)
+    skel.CreateRestTransformsAttr(_gf_matrices(rest_local))
+    skel.CreateBindTransformsAttr(_gf_matrices(rig.fk(rig.rest_dofs(), space="body")))
+    UsdSkel.BindingAPI.Apply(skel.GetPrim())
+    # Animation: the authored pose at each sampled time (or the default pose).
+    anim = UsdSkel.Animation.Define(dst, skel.GetPath().AppendChild("Anim"))
+    anim.CreateJointsAttr(Vt.TokenArray(tokens))
+    rot, tr, sc = anim.CreateRotationsAttr(), anim.CreateTranslationsAttr(), anim.CreateScalesAttr()
+    sc.Set(Vt.Vec3hArray.FromNumpy(np.ones((rig.count, 3), dtype=np.float16)))
+    times = _animated_times(src, rig)
+    layer = dst.GetRootLayer()
+    samples = [(None, *read_local(body, rig, None))] + [
+        (t, *read_local(body, rig, t)) for t in times
+    ]
+    with Sdf.ChangeBlock():
+        for t, q, v in samples:
+            qa = Vt.QuatfArray.FromNumpy(np.ascontiguousarray(q[:, [1, 2, 3, 0]], np.float32))
+            va = Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(v, np.float32))
+            if t is None:
+                layer.GetAttributeAtPath(rot.GetPath()).default = qa
+                layer.GetAttributeAtPath(tr.GetPath()).default = va
+            else:
+                layer.SetTimeSample(rot.GetPath(), t, qa)
+                layer.SetTimeSample(tr.GetPath(), t, va)
+    UsdSkel.BindingAPI(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+    # Skin: rigid per-vertex influences.
+    geom = UsdGeom.Scope.Define(dst, root_path.AppendChild("Geom")).GetPath()
+    meshes = _skin_meshes(src, body, rig)
+    names = unique_names([m[0] for m in meshes])
+    for (_, pts, counts, idx, j, dc), name in zip(meshes, names, strict=True):
+        mesh = UsdGeom.Mesh.Define(dst, geom.AppendChild(name))
+        mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, np.float32)))
+        mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(counts,
+                                                                                  np.int32)))
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(idx,
+                                                                                   np.int32)))
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)),
+                                             Gf.Vec3f(*map(float, hi))]))
+        mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+        if dc:
+            mesh.CreateDisplayColorAttr(dc)
+        binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+        binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+        n = len(pts)
+        binding.CreateJointIndicesPrimvar(False, 1).Set(Vt.IntArray.FromNumpy(
+            np.full(n, j, dtype=np.int32)))
+        binding.CreateJointWeightsPrimvar(False, 1).Set(Vt.FloatArray.FromNumpy(
+            np.ones(n, dtype=np.float32)))
+        binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1))
+    return root_path
+
+
+def export_usdskel(src: Usd.Stage, out: str | os.PathLike[str]) -> Path:
+    """Write the UsdSkel form of *src*'s body to .usda/.usdc/.usd/.usdz, atomically."""
+    out = Path(out)
+    ext = out.suffix.lower()
+    if ext not in (".usda", ".usdc", ".usd", ".usdz"):
+        raise ArtBodyError(f"{out}: export-skel writes .usda, .usdc, .usd or .usdz")
+    layer = Sdf.Layer.CreateAnonymous(".usdc" if ext == ".usdz" else ext)
+    dst = Usd.Stage.Open(layer)
+    build_usdskel(src, dst)
+    with atomic_output(out) as tmp:
+        if ext == ".usdz":
+            inner = tmp.with_suffix(".usdc")
+            layer.Export(str(inner))
+            try:
+                if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(inner)), str(tmp)):
+                    raise ArtBodyError(f"{out}: could not package the usdz")
+            finally:
+                inner.unlink(missing_ok=True)
+        elif not layer.Export(str(tmp)):
+            raise ArtBodyError(f"{out}: USD could not write the layer")
+    return out
+
+
+__all__ = ["build_usdskel", "export_usdskel", "joint_tokens"]
