@@ -3,6 +3,7 @@ points of the rigid Xform form, at rest and at every time code."""
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -33,8 +34,11 @@ def bound_human(tmp_path: Path) -> Path:
     geo = tmp_path / "geo.usda"
     g = Usd.Stage.CreateNew(str(geo))
     UsdGeom.SetStageUpAxis(g, "Y")
-    author_facesets(g, Sdf.Path("/Geom"), procedural_human(merge={
-        "l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}))
+    author_facesets(
+        g,
+        Sdf.Path("/Geom"),
+        procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}),
+    )
     g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
     g.Save()
     path = tmp_path / "bound.usda"
@@ -82,3 +86,20 @@ def test_usdz_package(bound_human: Path, tmp_path: Path) -> None:
     skel = UsdSkel.Skeleton(stage.GetPrimAtPath("/Human/Skel"))
     assert len(skel.GetJointsAttr().Get()) == 20
     assert validate(stage) == []
+
+
+def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
+    """Pixar's lbs.usda: its Skeleton seeds a body (joints at their bind positions) and its own
+    meshes bind to it without calibration (same file)."""
+    src = Path(__file__).resolve().parent / "data" / "usdskel" / "lbs.usda"
+    out = tmp_path / "body.usda"
+    assert run_cli("new", out, "--from", src).code == 0
+    rows = json.loads(run_cli("fk", out, "--json").out)
+    np.testing.assert_allclose(
+        [r["origin"] for r in rows], [[0, 0, 0], [1, 0, 0], [2, 0, 0]], atol=1e-9
+    )
+    np.testing.assert_allclose([r["end"] for r in rows][:2], [[1, 0, 0], [2, 0, 0]], atol=1e-9)
+    bound = tmp_path / "bound.usda"
+    r = run_cli("bind", src, "--skeleton", src, "-o", bound)
+    assert r.code == 0, r
+    assert validate(Usd.Stage.Open(str(bound))) == []

@@ -2,7 +2,7 @@
 
 - a template name (``human20``, ``quadruped``);
 - an ``artbody-skeleton`` JSON file;
-- a USD stage holding a body (its joints are copied);
+- a USD stage holding a body (its joints are copied), or a UsdSkel Skeleton;
 - an Inventor model whose hierarchy is a skeleton (the SGI robots: every ``X motion``
   Separator a joint) — :mod:`usd_artbody.readers.inventor_skeleton`;
 - a glTF/GLB skin — :mod:`usd_artbody.readers.gltf`.
@@ -35,7 +35,15 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
     if ext == ".json":
         return load_skeleton_file(p)
     if ext in USD_EXT:
-        return None
+        from usd_artbody.authoring import has_api, open_stage
+        from usd_artbody.schema import BODY_ROOT_API
+
+        stage = open_stage(p)
+        if any(has_api(prim, BODY_ROOT_API) for prim in stage.Traverse()):
+            return None
+        from usd_artbody.usdskel import usdskel_skeleton_spec
+
+        return usdskel_skeleton_spec(stage)
     if ext in (".iv", ".wrl"):
         from usd_artbody.readers.inventor_skeleton import inventor_skeleton
 

@@ -26,8 +26,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
 
-from usd_artbody import schema as S
-from usd_artbody.authoring import atomic_output, has_api
+from usd_artbody.authoring import atomic_output
 from usd_artbody.body import Body
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.mesh_authoring import unique_names
@@ -85,8 +84,7 @@ def _skin_meshes(stage: Usd.Stage, body: Body, rig: Rig):
             fs = [f for f in load_usd_meshes(stage) if f.node_path == str(prim.GetPath())]
             if not fs:
                 continue
-            inv = np.linalg.inv(np.array(UsdGeom.XformCache().GetLocalToWorldTransform(
-                parent)).T)
+            inv = np.linalg.inv(np.array(UsdGeom.XformCache().GetLocalToWorldTransform(parent)).T)
             pts = fs[0].points @ inv[:3, :3].T + inv[:3, 3]
             counts, idx = fs[0].face_vertex_counts, fs[0].face_vertex_indices
         # Points relative to the joint (plus any xform between joint and mesh) -> body space.
@@ -104,8 +102,14 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
     rig = Rig.from_body(body)
     if rig.count == 0:
         raise ArtBodyError(f"{src.GetRootLayer().identifier}: the body has no joints")
-    for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond",
-                "startTimeCode", "endTimeCode"):
+    for key in (
+        "upAxis",
+        "metersPerUnit",
+        "timeCodesPerSecond",
+        "framesPerSecond",
+        "startTimeCode",
+        "endTimeCode",
+    ):
         if src.GetRootLayer().pseudoRoot.HasInfo(key):
             dst.GetRootLayer().pseudoRoot.SetInfo(key, src.GetRootLayer().pseudoRoot.GetInfo(key))
     root_path = Sdf.Path.absoluteRootPath.AppendChild(body.name)
@@ -151,23 +155,24 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
     for (_, pts, counts, idx, j, dc), name in zip(meshes, names, strict=True):
         mesh = UsdGeom.Mesh.Define(dst, geom.AppendChild(name))
         mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, np.float32)))
-        mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(counts,
-                                                                                  np.int32)))
-        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(idx,
-                                                                                   np.int32)))
+        mesh.CreateFaceVertexCountsAttr(
+            Vt.IntArray.FromNumpy(np.ascontiguousarray(counts, np.int32))
+        )
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(np.ascontiguousarray(idx, np.int32)))
         lo, hi = pts.min(axis=0), pts.max(axis=0)
-        mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)),
-                                             Gf.Vec3f(*map(float, hi))]))
+        mesh.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)), Gf.Vec3f(*map(float, hi))]))
         mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
         if dc:
             mesh.CreateDisplayColorAttr(dc)
         binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
         binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
         n = len(pts)
-        binding.CreateJointIndicesPrimvar(False, 1).Set(Vt.IntArray.FromNumpy(
-            np.full(n, j, dtype=np.int32)))
-        binding.CreateJointWeightsPrimvar(False, 1).Set(Vt.FloatArray.FromNumpy(
-            np.ones(n, dtype=np.float32)))
+        binding.CreateJointIndicesPrimvar(False, 1).Set(
+            Vt.IntArray.FromNumpy(np.full(n, j, dtype=np.int32))
+        )
+        binding.CreateJointWeightsPrimvar(False, 1).Set(
+            Vt.FloatArray.FromNumpy(np.ones(n, dtype=np.float32))
+        )
         binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1))
     return root_path
 
@@ -196,3 +201,72 @@ def export_usdskel(src: Usd.Stage, out: str | os.PathLike[str]) -> Path:
 
 
 __all__ = ["build_usdskel", "export_usdskel", "joint_tokens"]
+
+
+def find_skeleton(stage: Usd.Stage) -> UsdSkel.Skeleton:
+    """The first Skeleton prim of a stage (clear error naming the file when there is none)."""
+    for prim in stage.Traverse():
+        if prim.IsA(UsdSkel.Skeleton):
+            return UsdSkel.Skeleton(prim)
+    raise ArtBodyError(f"{stage.GetRootLayer().identifier}: no UsdSkel Skeleton prim")
+
+
+def usdskel_skeleton_spec(stage: Usd.Stage):
+    """A SkeletonSpec from a UsdSkel Skeleton: joints at their bind (else rest) positions in
+    world space, links estimated from the joints and the stage's meshes
+    (:mod:`usd_artbody.link_estimation`)."""
+    from usd_artbody.link_estimation import estimate_tails
+    from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+
+    skel = find_skeleton(stage)
+    where = f"{stage.GetRootLayer().identifier}: {skel.GetPath()}"
+    tokens = list(skel.GetJointsAttr().Get() or [])
+    if not tokens:
+        raise ArtBodyError(f"{where}: the Skeleton has no joints")
+    topo = UsdSkel.Topology(Vt.TokenArray(tokens))
+    ok, why = topo.Validate()
+    if not ok:
+        raise ArtBodyError(f"{where}: bad joint topology ({why})")
+    parents = np.array(topo.GetParentIndices())
+    if np.any(parents >= np.arange(len(parents))):
+        raise ArtBodyError(f"{where}: joints must list parents before children")
+    world = np.array(UsdGeom.XformCache().GetLocalToWorldTransform(skel.GetPrim())).T
+    bind = skel.GetBindTransformsAttr().Get()
+    if bind is not None and len(bind) == len(tokens):
+        skel_space = np.array([np.array(m).T for m in bind])
+    else:
+        rest = skel.GetRestTransformsAttr().Get()
+        if rest is None or len(rest) != len(tokens):
+            raise ArtBodyError(f"{where}: neither bindTransforms nor restTransforms per joint")
+        skel_space = np.array([np.array(m).T for m in UsdSkel.ConcatJointTransforms(topo, rest)])
+    pos = (world @ skel_space)[:, :3, 3]
+    cache = UsdGeom.XformCache()
+    pts = [
+        np.asarray(UsdGeom.Mesh(p).GetPointsAttr().Get(), dtype=np.float64)
+        @ np.array(cache.GetLocalToWorldTransform(p))[:3, :3]
+        + np.array(cache.GetLocalToWorldTransform(p))[3, :3]
+        for p in stage.Traverse()
+        if p.IsA(UsdGeom.Mesh) and UsdGeom.Mesh(p).GetPointsAttr().Get() is not None
+    ]
+    tails = estimate_tails(pos, parents, np.concatenate(pts) if pts else None)
+    names = unique_names([t.split("/")[-1] for t in tokens])
+    up = "Z" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else "Y"
+    spec = SkeletonSpec(
+        skel.GetPrim().GetParent().GetName() or "Body",
+        [],
+        up,
+        float(UsdGeom.GetStageMetersPerUnit(stage)),
+        (0.0, -1.0, 0.0) if up == "Z" else (0.0, 0.0, 1.0),
+    )
+    for i, name in enumerate(names):
+        p = int(parents[i])
+        spec.joints.append(
+            JointSpec(
+                name,
+                None if p < 0 else names[p],
+                tuple(pos[i].tolist()),
+                "free" if p < 0 else "ball",
+                tail=tuple(tails[i].tolist()),
+            )
+        )
+    return spec

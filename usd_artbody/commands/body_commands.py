@@ -18,7 +18,7 @@ from usd_artbody.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, qua
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import CommandError
 from usd_artbody.rotations import euler_to_quat, quat_conj, quat_mul, quat_rotate
-from usd_artbody.skeleton_spec import TEMPLATES, build_body, load_skeleton_file, load_template
+from usd_artbody.skeleton_spec import TEMPLATES, build_body, load_template
 
 _VT = Sdf.ValueTypeNames
 _JOINT = Param(
@@ -51,7 +51,13 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
     "create the articulated body on the stage, from a template or a skeleton file",
     [
         Param("template", "choice", "built-in skeleton", choices=TEMPLATES),
-        Param("from_file", "path", "an artbody-skeleton JSON file", metavar="SKELETON_FILE"),
+        Param(
+            "from_file",
+            "path",
+            "a skeleton file: artbody-skeleton JSON, a body or UsdSkel "
+            "stage, an Inventor model, a glTF/GLB skin",
+            metavar="SKELETON_FILE",
+        ),
         Param("name", "name", "body prim name (default: the skeleton's)"),
     ],
     group="Joints",
@@ -59,14 +65,30 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
 def new_body(ctx, template: str | None, from_file: str | None, name: str | None) -> Result:
     if template and from_file:
         raise CommandError("new-body: give --template or --from, not both")
-    spec = load_skeleton_file(from_file) if from_file else load_template(template or "human20")
+    from usd_artbody.skeleton_sources import body_on_stage, skeleton_spec_of
+
+    spec = skeleton_spec_of(from_file) if from_file else load_template(template or "human20")
     ctx.touch(Sdf.Path.absoluteRootPath)
-    ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
-    body = build_body(ctx.stage, spec, name)
+    if spec is None:  # a body stage: copy its body
+        src_name = body_name_of(from_file)
+        ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(src_name), deep=True)
+        body = body_on_stage(ctx.stage, from_file)
+        n = len(body.joints())
+    else:
+        ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
+        body = build_body(ctx.stage, spec, name)
+        n = len(spec.joints)
     return Result(
-        f"created body {body.path} with {len(spec.joints)} joints",
-        {"body": str(body.path), "joints": len(spec.joints)},
+        f"created body {body.path} with {n} joints", {"body": str(body.path), "joints": n}
     )
+
+
+def body_name_of(path: str) -> str:
+    """Name of the body prim in a body stage."""
+    from usd_artbody.authoring import open_stage
+
+    stage = open_stage(path)
+    return Body.find(stage).name
 
 
 # -- add / delete / rename / reparent ---------------------------------------------------------

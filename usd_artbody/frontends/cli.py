@@ -91,8 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="OUT.json")
 
     p = sub.add_parser(
-        "export-skel", help="write the body as UsdSkel (SkelRoot, Skeleton, SkelAnimation, "
-        "skinned meshes)", description="write the body as UsdSkel (SkelRoot, Skeleton, "
+        "export-skel",
+        help="write the body as UsdSkel (SkelRoot, Skeleton, SkelAnimation, skinned meshes)",
+        description="write the body as UsdSkel (SkelRoot, Skeleton, "
         "SkelAnimation, and the bound skin as meshes with per-vertex influences) to its own file",
     )
     p.add_argument("stage", metavar="STAGE")
@@ -308,7 +309,14 @@ def cmd_bind(args) -> int:
     layer = Sdf.Layer.CreateAnonymous(".usda")
     stage = Usd.Stage.Open(layer)
     body_on_stage(stage, args.skeleton)
-    result = Editor(stage).run("bind", **{p.name: getattr(args, p.name) for p in cmd.params})
+    params = {p.name: getattr(args, p.name) for p in cmd.params}
+    same = (
+        Path(args.skeleton).is_file()
+        and Path(args.skeleton).resolve() == Path(args.geometry).resolve()
+    )
+    if same and params["calibrate"] == "axis" and not params["no_calibrate"]:
+        params["no_calibrate"] = True  # a skeleton from the geometry's own file is aligned
+    result = Editor(stage).run("bind", **params)
     out = save_layer(layer, args.output)
     print(f"{out}: {result.message}")
     return 0
