@@ -99,6 +99,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda|.usdc|.usdz")
 
+    p = sub.add_parser(
+        "render", help="draw the stage to a PNG (or an animated GIF of a frame range)",
+        description="draw the stage headless: shaded faces coloured by their joint (or "
+        "faceset, or display colour), the skeleton drawn over",
+    )
+    p.add_argument("stage", metavar="STAGE")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--time", type=float, metavar="T", help="time code (default: default)")
+    g.add_argument("--frames", metavar="A:B", help="frame range for an animated GIF")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.gif")
+    p.add_argument("--color-by", choices=("joint", "faceset", "display"), default="joint")
+    p.add_argument("--skeleton", action=argparse.BooleanOptionalAction, default=True,
+                   help="draw joints and links over the geometry (default: yes)")
+    p.add_argument("--view", choices=("front", "side", "back", "top", "three-quarter"),
+                   default="front")
+    p.add_argument("--size", type=int, default=640, help="picture size in pixels")
+
     imp = registry.get("import")
     p = sub.add_parser(
         "import",
@@ -331,6 +348,25 @@ def cmd_export_skel(args) -> int:
     return 0
 
 
+def cmd_render(args) -> int:
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.errors import CommandError
+    from usd_artbody.render import render
+
+    frames = None
+    if args.frames:
+        try:
+            a, b = (int(x) for x in args.frames.split(":"))
+        except ValueError:
+            raise CommandError(f"--frames {args.frames!r} is not A:B") from None
+        frames = (a, b)
+    out = render(open_stage(args.stage), args.output, time=args.time, frames=frames,
+                 view=args.view, color_by=args.color_by, skeleton=args.skeleton,
+                 size=args.size)
+    print(f"{out}: rendered {args.stage}")
+    return 0
+
+
 def cmd_export_skeleton(args) -> int:
     from usd_artbody.authoring import atomic_output, open_stage
     from usd_artbody.body import Body
@@ -365,6 +401,7 @@ _HANDLERS = {
     "export-skeleton": cmd_export_skeleton,
     "import": cmd_import,
     "export-skel": cmd_export_skel,
+    "render": cmd_render,
     "bind": cmd_bind,
 }
 
