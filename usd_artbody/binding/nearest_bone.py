@@ -39,16 +39,27 @@ def element_scores(
     """Scores ``(m, k)`` of *m* points against *k* elements (see the module docstring).
 
     ``guard_start[j]`` / ``guard_end[j]``: whether the plane at j's origin / end is a joint
-    boundary with a competing element.
+    boundary with a competing element. Dot products go through two ``(m, 3) @ (3, k)``
+    matrix products (coordinates centred first, for precision), so the cost per pair is a
+    handful of flops.
     """
+    centre = points.mean(axis=0) if len(points) else np.zeros(3)
+    p = points - centre
+    o = origins - centre
     d = ends - origins
     len2 = np.einsum("kj,kj->k", d, d)
-    length = np.sqrt(len2)
-    t, dist = _segment_terms(points[:, None, :], origins[None], d[None], len2[None])
-    over = np.where(guard_start[None], np.maximum(-t, 0.0), 0.0) + np.where(
-        guard_end[None], np.maximum(t - 1.0, 0.0), 0.0
+    safe = np.where(len2 > 0, len2, 1.0)
+    pd = p @ d.T - np.einsum("kj,kj->k", o, d)  # (p - o) . d
+    t = np.where(len2 > 0, pd / safe, 0.0)
+    tc = np.clip(t, 0.0, 1.0)
+    rel2 = np.einsum("mj,mj->m", p, p)[:, None] - 2.0 * (p @ o.T) + np.einsum("kj,kj->k", o, o)
+    dist2 = rel2 - 2.0 * tc * pd + tc * tc * len2
+    score = np.sqrt(np.maximum(dist2, 0.0))
+    over = np.where(guard_start, np.maximum(-t, 0.0), 0.0) + np.where(
+        guard_end, np.maximum(t - 1.0, 0.0), 0.0
     )
-    return dist + over * length[None]
+    score += over * np.sqrt(len2)
+    return score
 
 
 def guards(parents_all: np.ndarray, elements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +89,7 @@ def nearest_element(
     ge = np.zeros(k, bool) if guard_end is None else np.asarray(guard_end, bool)
     if k == 1 or m == 0:
         return np.zeros(m, dtype=np.int64)
-    if m * k <= 2_000_000:
+    if m * k <= 4_000_000:
         return np.argmin(element_scores(points, origins, ends, gs, ge), axis=1)
     # Grid over the points' box.
     lo = points.min(axis=0)

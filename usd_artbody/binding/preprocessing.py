@@ -100,6 +100,15 @@ def face_centres_and_areas(fs: FaceSet) -> tuple[np.ndarray, np.ndarray]:
     pts = fs.points
     if len(counts) == 0:
         return np.zeros((0, 3)), np.zeros(0)
+    if counts.min() == counts.max() and counts[0] in (3, 4):
+        # All triangles or all quads: plain reshapes (a quad's area from its diagonals).
+        corners = pts[idx.reshape(-1, int(counts[0]))]
+        centres = corners.mean(axis=1)
+        if counts[0] == 3:
+            cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        else:
+            cross = np.cross(corners[:, 2] - corners[:, 0], corners[:, 3] - corners[:, 1])
+        return centres, 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
     starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
     corner_pts = pts[idx]
     sums = np.add.reduceat(corner_pts, starts, axis=0)
