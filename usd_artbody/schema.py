@@ -32,6 +32,10 @@ LIMITS_MAX = "artbody:limits:max"
 LINK_LENGTH = "artbody:linkLength"
 REST_TRANSLATE = "artbody:restTranslate"
 REST_ORIENT = "artbody:restOrient"
+KEY_TIMES = "artbody:keys:times"
+KEY_VALUES = "artbody:keys:values"
+KEY_INTERPOLATION = "artbody:keys:interpolation"
+INTERPOLATIONS = ("linear", "held", "cubic")
 
 # ArtSkinAPI
 SOURCE_FILE = "artbody:sourceFile"

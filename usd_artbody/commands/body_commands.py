@@ -458,8 +458,13 @@ def pose(ctx, joint, values, time, strict) -> Result:
     body = _body(ctx)
     j = body.joint(joint)
     want = np.asarray(values, dtype=np.float64)
-    ctx.touch(j.path)
-    got = j.set_dof_values(want, time, "raise" if strict else "clamp", layer=ctx.layer)
+    if time is not None:  # a pose at a time is a (linear) key
+        from usd_artbody.commands.animation_commands import key_joint
+
+        got = key_joint(ctx, j, float(time), want, "linear", bool(strict))
+    else:
+        ctx.touch(j.path)
+        got = j.set_dof_values(want, None, "raise" if strict else "clamp", layer=ctx.layer)
     names = [d.name for d in j.dofs]
     text = " ".join(f"{n}={v:g}" for n, v in zip(names, got, strict=True))
     msg = f"posed #{j.id} {j.name}: {text}" + ("" if time is None else f" at time {time:g}")

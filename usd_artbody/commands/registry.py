@@ -118,6 +118,7 @@ def all_commands() -> list[Command]:
 def _load() -> None:
     # Importing the command modules registers their commands.
     from usd_artbody.commands import (  # noqa: F401
+        animation_commands,
         binding_commands,
         body_commands,
         geometry_commands,

@@ -100,7 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda|.usdc|.usdz")
 
     p = sub.add_parser(
-        "render", help="draw the stage to a PNG (or an animated GIF of a frame range)",
+        "render",
+        help="draw the stage to a PNG (or an animated GIF of a frame range)",
         description="draw the stage headless: shaded faces coloured by their joint (or "
         "faceset, or display colour), the skeleton drawn over",
     )
@@ -110,10 +111,15 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--frames", metavar="A:B", help="frame range for an animated GIF")
     p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.gif")
     p.add_argument("--color-by", choices=("joint", "faceset", "display"), default="joint")
-    p.add_argument("--skeleton", action=argparse.BooleanOptionalAction, default=True,
-                   help="draw joints and links over the geometry (default: yes)")
-    p.add_argument("--view", choices=("front", "side", "back", "top", "three-quarter"),
-                   default="front")
+    p.add_argument(
+        "--skeleton",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="draw joints and links over the geometry (default: yes)",
+    )
+    p.add_argument(
+        "--view", choices=("front", "side", "back", "top", "three-quarter"), default="front"
+    )
     p.add_argument("--size", type=int, default=640, help="picture size in pixels")
 
     imp = registry.get("import")
@@ -360,9 +366,16 @@ def cmd_render(args) -> int:
         except ValueError:
             raise CommandError(f"--frames {args.frames!r} is not A:B") from None
         frames = (a, b)
-    out = render(open_stage(args.stage), args.output, time=args.time, frames=frames,
-                 view=args.view, color_by=args.color_by, skeleton=args.skeleton,
-                 size=args.size)
+    out = render(
+        open_stage(args.stage),
+        args.output,
+        time=args.time,
+        frames=frames,
+        view=args.view,
+        color_by=args.color_by,
+        skeleton=args.skeleton,
+        size=args.size,
+    )
     print(f"{out}: rendered {args.stage}")
     return 0
 

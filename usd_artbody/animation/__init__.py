@@ -1,0 +1,1 @@
+"""Keyframe animation of the joints (the paper's animation module)."""

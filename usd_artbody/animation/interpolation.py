@@ -1,0 +1,148 @@
+"""Evaluating keyframe curves: per span linear (slerp of rotations, lerp of translations, as
+USD interpolates time samples), held, or cubic (Catmull-Rom on the DOF values)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from usd_artbody import joint_types as jt
+from usd_artbody.errors import CommandError
+from usd_artbody.rotations import quat_conj, quat_mul, quat_normalize
+
+INTERPOLATIONS = ("linear", "held", "cubic")
+
+
+@dataclass
+class JointKeys:
+    """The keys of one joint: times (K,), DOF values (K, ndof), interpolation per span."""
+
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    values: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    interpolation: list[str] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    def with_key(self, time: float, values: np.ndarray, interpolation: str = "linear"):
+        """A copy with a key at *time* (replacing one there)."""
+        if interpolation not in INTERPOLATIONS:
+            raise CommandError(f"unknown interpolation {interpolation!r} (linear, held or cubic)")
+        values = np.asarray(values, dtype=np.float64).reshape(1, -1)
+        keep = np.abs(self.times - time) > 1e-9
+        times = np.concatenate([self.times[keep], [float(time)]])
+        old = self.values[keep].reshape(int(keep.sum()), values.shape[1])
+        vals = np.concatenate([old, values])
+        interp = [i for i, k in zip(self.interpolation, keep, strict=True) if k] + [interpolation]
+        order = np.argsort(times, kind="stable")
+        return JointKeys(times[order], vals[order], [interp[i] for i in order])
+
+    def without_key(self, time: float):
+        keep = np.abs(self.times - time) > 1e-9
+        if keep.all():
+            raise CommandError(f"no key at time {time:g}")
+        return JointKeys(
+            self.times[keep],
+            self.values[keep],
+            [i for i, k in zip(self.interpolation, keep, strict=True) if k],
+        )
+
+
+def _slerp(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Shortest-path slerp between unit quaternions, broadcast over u (...,)."""
+    q0 = quat_normalize(q0)
+    q1 = quat_normalize(q1)
+    if float(np.dot(q0, q1)) < 0:
+        q1 = -q1
+    dot = float(np.clip(np.dot(q0, q1), -1.0, 1.0))
+    if dot > 0.9995:
+        out = q0 + (q1 - q0) * u[..., None]
+        return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    theta = np.arccos(dot)
+    s = np.sin(theta)
+    return (np.sin((1 - u) * theta) / s)[..., None] * q0 + (np.sin(u * theta) / s)[..., None] * q1
+
+
+def _catmull_rom(times: np.ndarray, values: np.ndarray, i: int, t: np.ndarray) -> np.ndarray:
+    """Cubic Hermite on span i with Catmull-Rom tangents (one-sided at the ends)."""
+    k = len(times)
+    t0, t1 = times[i], times[i + 1]
+    h = t1 - t0
+    u = (t - t0) / h
+
+    def tangent(j: int) -> np.ndarray:
+        a, b = max(j - 1, 0), min(j + 1, k - 1)
+        return (values[b] - values[a]) / (times[b] - times[a])
+
+    m0, m1 = tangent(i) * h, tangent(i + 1) * h
+    u2, u3 = u * u, u * u * u
+    h00, h10 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u
+    h01, h11 = -2 * u3 + 3 * u2, u3 - u2
+    return (
+        h00[:, None] * values[i]
+        + h10[:, None] * m0
+        + h01[:, None] * values[i + 1]
+        + h11[:, None] * m1
+    )
+
+
+def evaluate(
+    keys: JointKeys, times: np.ndarray, joint_type: str, axis: str, order: str
+) -> np.ndarray:
+    """DOF values ``(T, ndof)`` of the curve at *times* (held outside the keyed range)."""
+    times = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    n = jt.dof_count(joint_type)
+    if len(keys) == 0:
+        return np.zeros((len(times), n))
+    out = np.empty((len(times), n))
+    kt, kv = keys.times, keys.values
+    span = np.clip(np.searchsorted(kt, times, side="right") - 1, 0, max(len(kt) - 2, 0))
+    before, after = times <= kt[0], times >= kt[-1]
+    out[before] = kv[0]
+    out[after] = kv[-1]
+    inside = ~(before | after)
+    for i in np.unique(span[inside]):
+        sel = inside & (span == i)
+        t = times[sel]
+        mode = keys.interpolation[i]
+        if mode == "held":
+            out[sel] = kv[i]
+        elif mode == "cubic":
+            out[sel] = _catmull_rom(kt, kv, int(i), t)
+        else:
+            u = (t - kt[i]) / (kt[i + 1] - kt[i])
+            out[sel] = linear_span(kv[i], kv[i + 1], u, joint_type, axis, order)
+    return out
+
+
+def linear_span(v0, v1, u, joint_type: str, axis: str, order: str) -> np.ndarray:
+    """The linear span as USD interpolates samples: lerp of translations, slerp of the joint
+    rotation (which is not linear in Euler angles)."""
+    q0, t0 = jt.dof_motion(joint_type, axis, order, np.asarray(v0)[None])
+    q1, t1 = jt.dof_motion(joint_type, axis, order, np.asarray(v1)[None])
+    q = _slerp(q0[0], q1[0], np.asarray(u))
+    t = t0[0] + (t1[0] - t0[0]) * np.asarray(u)[:, None]
+    vals = jt.motion_to_dofs(joint_type, axis, order, q, t)
+    # Unwrap rotational DOFs toward the straight line so angles stay continuous.
+    lin = np.asarray(v0) + (np.asarray(v1) - np.asarray(v0)) * np.asarray(u)[:, None]
+    for k, d in enumerate(jt.dofs_of(joint_type, axis)):
+        if d.rotational:
+            vals[:, k] += 360.0 * np.round((lin[:, k] - vals[:, k]) / 360.0)
+    return vals
+
+
+def usd_reproduces(v0, v1, joint_type: str, axis: str, order: str) -> bool:
+    """Whether samples at the two keys alone make USD draw the linear span: the rotation
+    between them must be under 180 degrees (slerp takes the short way)."""
+    q0, _ = jt.dof_motion(joint_type, axis, order, np.asarray(v0)[None])
+    q1, _ = jt.dof_motion(joint_type, axis, order, np.asarray(v1)[None])
+    rel = quat_mul(quat_conj(q0[0]), q1[0])
+    angle = 2 * np.degrees(np.arccos(np.clip(abs(rel[0]), 0, 1)))
+    rot = [k for k, d in enumerate(jt.dofs_of(joint_type, axis)) if d.rotational]
+    big_step = any(abs(float(v1[k]) - float(v0[k])) >= 180.0 for k in rot)
+    # A universal joint's slerp leaves its two-axis set unless one of its angles is constant.
+    off_manifold = joint_type == "universal" and all(
+        abs(float(v1[k]) - float(v0[k])) > 1e-9 for k in rot
+    )
+    return angle < 179.0 and not big_step and not off_manifold

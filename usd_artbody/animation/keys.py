@@ -1,0 +1,141 @@
+"""Keys on the stage: each joint's keyframes live in ``artbody:keys:*`` attributes (times, DOF
+values, interpolation per span) and are baked into time samples of ``xformOp:translate`` and
+``xformOp:orient``: sparse (the keys only) on spans USD's own interpolation reproduces, every
+frame on the others (held, cubic, rotations of 180 degrees or more between keys). Reading keys
+back gives the same curves; a joint animated by plain time samples (no key attributes, e.g.
+from another tool) reads as linear keys at its samples.
+
+Writing goes through Sdf in one change block, values converted in bulk (``Vt`` arrays from
+numpy) and set with ``Sdf.Layer.SetTimeSample``.
+"""
+
+from __future__ import annotations
+
+import collections
+import functools
+import math
+
+import numpy as np
+from pxr import Sdf, Usd, Vt
+
+from usd_artbody import joint_types as jt
+from usd_artbody import schema as S
+from usd_artbody.animation.interpolation import JointKeys, evaluate, usd_reproduces
+from usd_artbody.authoring import clear_time_samples, set_attr
+from usd_artbody.body import ORIENT_OP, TRANSLATE_OP, Joint, write_local
+
+_VT = Sdf.ValueTypeNames
+
+
+def read_keys(joint: Joint) -> JointKeys:
+    """The joint's keys (see the module docstring)."""
+    prim = joint.prim
+    n = jt.dof_count(joint.joint_type)
+    times_attr = prim.GetAttribute(S.KEY_TIMES)
+    times = times_attr.Get() if times_attr else None
+    if times is not None and len(times):
+        vals = np.asarray(prim.GetAttribute(S.KEY_VALUES).Get(), dtype=np.float64)
+        interp = list(prim.GetAttribute(S.KEY_INTERPOLATION).Get() or [])
+        k = len(times)
+        if vals.size != k * n or len(interp) != k:
+            from usd_artbody.errors import StageError
+
+            raise StageError(
+                f"{prim.GetPath()}: artbody:keys:* disagree ({k} times, {vals.size} values for "
+                f"{n} DOFs, {len(interp)} interpolations)"
+            )
+        return JointKeys(np.asarray(times, dtype=np.float64), vals.reshape(k, n), interp)
+    samples: set[float] = set()
+    for op in (TRANSLATE_OP, ORIENT_OP):
+        a = prim.GetAttribute(op)
+        if a:
+            samples.update(a.GetTimeSamples())
+    if not samples:
+        return JointKeys(np.zeros(0), np.zeros((0, n)), [])
+    ts = np.array(sorted(samples))
+    vals = np.array([joint.dof_values(t) for t in ts]).reshape(len(ts), n)
+    return JointKeys(ts, vals, ["linear"] * len(ts))
+
+
+def sample_times(keys: JointKeys, joint_type: str, axis: str, order: str) -> np.ndarray:
+    """The times to author: every key, plus every integer frame inside spans USD cannot draw
+    from the two keys alone."""
+    out = [keys.times]
+    for i in range(len(keys) - 1):
+        t0, t1 = keys.times[i], keys.times[i + 1]
+        mode = keys.interpolation[i]
+        if mode == "linear" and usd_reproduces(
+            keys.values[i], keys.values[i + 1], joint_type, axis, order
+        ):
+            continue
+        frames = np.arange(math.floor(t0) + 1, math.ceil(t1), dtype=np.float64)
+        if mode == "held" and (len(frames) == 0 or frames[-1] < t1 - 1e-3):
+            # A step needs a sample just before the next key.
+            frames = np.concatenate([frames, [max(t0, t1 - 1e-3)]])
+        out.append(frames[(frames > t0) & (frames < t1)])
+    return np.unique(np.concatenate(out))
+
+
+def _set_samples(layer: Sdf.Layer, path: Sdf.Path, times: np.ndarray, values) -> None:
+    setter = functools.partial(layer.SetTimeSample, path)
+    collections.deque(map(setter, times.tolist(), values), maxlen=0)
+
+
+def write_keys(layer: Sdf.Layer, joint: Joint, keys: JointKeys) -> int:
+    """Author the keys and their baked time samples; returns the number of samples."""
+    path = joint.path
+    jtype, axis, order = joint.joint_type, joint.axis, joint.rotation_order
+    rest_t, rest_q = joint.rest_translate, joint.rest_orient
+    with Sdf.ChangeBlock():
+        for op in (TRANSLATE_OP, ORIENT_OP):
+            clear_time_samples(layer, path.AppendProperty(op))
+        set_attr(
+            layer,
+            path,
+            S.KEY_TIMES,
+            _VT.DoubleArray,
+            Vt.DoubleArray.FromNumpy(np.ascontiguousarray(keys.times, dtype=np.float64)),
+        )
+        set_attr(
+            layer,
+            path,
+            S.KEY_VALUES,
+            _VT.FloatArray,
+            Vt.FloatArray.FromNumpy(
+                np.ascontiguousarray(keys.values.reshape(-1), dtype=np.float32)
+            ),
+        )
+        set_attr(
+            layer,
+            path,
+            S.KEY_INTERPOLATION,
+            _VT.TokenArray,
+            Vt.TokenArray(list(keys.interpolation)),
+        )
+        if len(keys) == 0:
+            write_local(layer, path, rest_q, rest_t)
+            return 0
+        ts = sample_times(keys, jtype, axis, order)
+        vals = evaluate(keys, ts, jtype, axis, order)
+        q, t = jt.local_from_dofs(jtype, axis, order, rest_t, rest_q, vals)
+        # Make sure the op specs exist (and the op order), with the first key as default.
+        write_local(layer, path, q[0], t[0])
+        qa = Vt.QuatfArray.FromNumpy(np.ascontiguousarray(q[:, [1, 2, 3, 0]], np.float32))
+        ta = Vt.Vec3dArray.FromNumpy(np.ascontiguousarray(t, np.float64))
+        _set_samples(layer, path.AppendProperty(ORIENT_OP), ts, list(qa))
+        _set_samples(layer, path.AppendProperty(TRANSLATE_OP), ts, list(ta))
+    return len(ts)
+
+
+def extend_time_range(stage: Usd.Stage, times: np.ndarray) -> None:
+    """Grow the stage's start/end time codes to cover *times*."""
+    if len(times) == 0:
+        return
+    lo, hi = float(np.min(times)), float(np.max(times))
+    layer = stage.GetRootLayer()
+    if layer.HasStartTimeCode():
+        lo = min(lo, stage.GetStartTimeCode())
+    if layer.HasEndTimeCode():
+        hi = max(hi, stage.GetEndTimeCode())
+    stage.SetStartTimeCode(lo)
+    stage.SetEndTimeCode(hi)
