@@ -1,5 +1,9 @@
 """Evaluating keyframe curves: per span linear (slerp of rotations, lerp of translations, as
-USD interpolates time samples), held, or cubic (Catmull-Rom on the DOF values)."""
+USD interpolates time samples), held, or cubic (Catmull-Rom on the DOF values).
+
+A linear span USD cannot draw from its two keys (a rotation of 180 degrees or more, or a
+universal joint turning about both axes) is linear in the DOF values instead, and baked.
+"""
 
 from __future__ import annotations
 
@@ -112,7 +116,10 @@ def evaluate(
             out[sel] = _catmull_rom(kt, kv, int(i), t)
         else:
             u = (t - kt[i]) / (kt[i + 1] - kt[i])
-            out[sel] = linear_span(kv[i], kv[i + 1], u, joint_type, axis, order)
+            if usd_reproduces(kv[i], kv[i + 1], joint_type, axis, order):
+                out[sel] = linear_span(kv[i], kv[i + 1], u, joint_type, axis, order)
+            else:  # baked frame by frame: linear in the DOF values (the long way round)
+                out[sel] = kv[i] + (kv[i + 1] - kv[i]) * u[:, None]
     return out
 
 

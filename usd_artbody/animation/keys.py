@@ -76,9 +76,50 @@ def sample_times(keys: JointKeys, joint_type: str, axis: str, order: str) -> np.
     return np.unique(np.concatenate(out))
 
 
-def _set_samples(layer: Sdf.Layer, path: Sdf.Path, times: np.ndarray, values) -> None:
-    setter = functools.partial(layer.SetTimeSample, path)
-    collections.deque(map(setter, times.tolist(), values), maxlen=0)
+def write_samples(
+    layer: Sdf.Layer,
+    joint_paths: list[Sdf.Path],
+    times: np.ndarray,
+    orient: np.ndarray,
+    translate: np.ndarray | None = None,
+) -> int:
+    """Bulk-author local transforms as time samples: ``orient (F, n, 4)`` (w, x, y, z) and
+    optionally ``translate (F, n, 3)`` for n joints at F times. The op specs must exist (see
+    :func:`usd_artbody.body.write_local`). Returns the number of samples written.
+
+    Values go to USD as whole arrays (``Vt.QuatfArray.FromNumpy``) and are set with one
+    ``SetTimeSample`` call per sample driven from C (``map``), no Python loop body. Many
+    samples are first written to a scratch layer that no stage watches (so no change
+    processing per sample), and each finished attribute is copied over in one
+    ``Sdf.CopySpec``.
+    """
+    times = np.asarray(times, dtype=np.float64)
+    orient = np.asarray(orient)
+    plan = [(ORIENT_OP, j) for j in range(len(joint_paths))]
+    if translate is not None:
+        plan += [(TRANSLATE_OP, j) for j in range(len(joint_paths))]
+    scratch = None
+    if len(times) * len(plan) >= 20_000:
+        scratch = Sdf.Layer.CreateAnonymous(".usda")
+    target = scratch or layer
+    tlist = times.tolist()
+    with Sdf.ChangeBlock():
+        for op, j in plan:
+            attr = joint_paths[j].AppendProperty(op)
+            if scratch is not None:
+                Sdf.CreatePrimInLayer(scratch, joint_paths[j])
+                Sdf.CopySpec(layer, attr, scratch, attr)
+            if op == ORIENT_OP:
+                vals = Vt.QuatfArray.FromNumpy(
+                    np.ascontiguousarray(orient[:, j][:, [1, 2, 3, 0]], dtype=np.float32)
+                )
+            else:
+                vals = Vt.Vec3dArray.FromNumpy(np.ascontiguousarray(translate[:, j], np.float64))
+            setter = functools.partial(target.SetTimeSample, attr)
+            collections.deque(map(setter, tlist, list(vals)), maxlen=0)
+            if scratch is not None:
+                Sdf.CopySpec(scratch, attr, layer, attr)
+    return len(times) * len(plan)
 
 
 def write_keys(layer: Sdf.Layer, joint: Joint, keys: JointKeys) -> int:
@@ -120,10 +161,7 @@ def write_keys(layer: Sdf.Layer, joint: Joint, keys: JointKeys) -> int:
         q, t = jt.local_from_dofs(jtype, axis, order, rest_t, rest_q, vals)
         # Make sure the op specs exist (and the op order), with the first key as default.
         write_local(layer, path, q[0], t[0])
-        qa = Vt.QuatfArray.FromNumpy(np.ascontiguousarray(q[:, [1, 2, 3, 0]], np.float32))
-        ta = Vt.Vec3dArray.FromNumpy(np.ascontiguousarray(t, np.float64))
-        _set_samples(layer, path.AppendProperty(ORIENT_OP), ts, list(qa))
-        _set_samples(layer, path.AppendProperty(TRANSLATE_OP), ts, list(ta))
+        write_samples(layer, [path], ts, q[:, None], t[:, None])
     return len(ts)
 
 
