@@ -105,7 +105,11 @@ def evaluate(
     before, after = times <= kt[0], times >= kt[-1]
     out[before] = kv[0]
     out[after] = kv[-1]
-    inside = ~(before | after)
+    # Times on a key take the key's value directly (dense keys need no span evaluation).
+    at = np.clip(np.searchsorted(kt, times), 0, len(kt) - 1)
+    on_key = np.abs(kt[at] - times) <= 1e-9
+    out[on_key] = kv[at[on_key]]
+    inside = ~(before | after | on_key)
     for i in np.unique(span[inside]):
         sel = inside & (span == i)
         t = times[sel]

@@ -61,8 +61,12 @@ def sample_times(keys: JointKeys, joint_type: str, axis: str, order: str) -> np.
     """The times to author: every key, plus every integer frame inside spans USD cannot draw
     from the two keys alone."""
     out = [keys.times]
-    for i in range(len(keys) - 1):
-        t0, t1 = keys.times[i], keys.times[i + 1]
+    kt = keys.times
+    # Only spans with frames strictly inside them, or held steps, can need more samples.
+    held = np.array([m == "held" for m in keys.interpolation[:-1]], dtype=bool)
+    roomy = np.nonzero((np.ceil(kt[1:]) - np.floor(kt[:-1]) > 1) | (held & (np.diff(kt) > 2e-3)))[0]
+    for i in roomy:
+        t0, t1 = kt[i], kt[i + 1]
         mode = keys.interpolation[i]
         if mode == "linear" and usd_reproduces(
             keys.values[i], keys.values[i + 1], joint_type, axis, order
