@@ -246,3 +246,18 @@ def test_element_boxes_thickness_documented() -> None:
     assert r[0] == 1.0  # a quarter of the link length
     np.testing.assert_allclose(lo[0], [-1, -1, -1])
     np.testing.assert_allclose(hi[0], [5, 1, 1])
+
+
+def test_bind_a_stage_from_artbody_import(tmp_path: Path) -> None:
+    """GEOMETRY may be a stage written by 'artbody import' (the paper's step 1 then 3)."""
+    from tests.conftest import run_cli
+
+    geo = tmp_path / "geo.usda"
+    fs = procedural_human()
+    _write_geometry(tmp_path / "src.usda", fs)
+    assert run_cli("import", tmp_path / "src.usda", "-o", geo).code == 0
+    out = tmp_path / "bound.usda"
+    r = run_cli("bind", geo, "--skeleton", "human20", "-o", out)
+    assert r.code == 0, r
+    assert f"bound {len(fs)} facesets" in r.out
+    assert validate(Usd.Stage.Open(str(out))) == []

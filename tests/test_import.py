@@ -107,3 +107,42 @@ def test_import_bad_input(tmp_path: Path, content: bytes, suffix: str, needle: s
     assert needle in r.err and str(src) in r.err
     assert len(r.err.strip().splitlines()) == 1
     assert not out.exists() and src.read_bytes() == content
+
+
+def test_keep_primitives_as_implicit_prims(tmp_path: Path) -> None:
+    """Sphere, Cylinder, Cone (closed) and Cube stay implicit; an open cone stays a mesh; the
+    implicit prims' world boxes hold the reader's tessellation (which is inscribed)."""
+    src = Path(__file__).resolve().parent / "data" / "inventor_prims" / "shapes.iv"
+    out = tmp_path / "prims.usda"
+    r = run_cli("import", src, "-o", out, "--keep-primitives")
+    assert r.code == 0, r
+    stage = Usd.Stage.Open(str(out))
+    assert validate(stage) == []
+    geom = stage.GetDefaultPrim().GetChild("Geom").GetChildren()
+    assert [p.GetTypeName() for p in geom] == ["Sphere", "Cylinder", "Cone", "Mesh", "Cube"]
+    for prim, fs in zip(geom, load_geometry(src), strict=True):
+        lo, hi = _world_bbox(stage, str(prim.GetPath()))
+        flo, fhi = fs.bounds()
+        assert np.all(lo <= flo + 1e-6) and np.all(hi >= fhi - 1e-6), prim.GetPath()
+        np.testing.assert_allclose(lo, flo, atol=0.05)
+        np.testing.assert_allclose(hi, fhi, atol=0.05)
+    cone = UsdGeom.Cone(geom[2])
+    assert cone.GetRadiusAttr().Get() == pytest.approx(0.4)
+    assert cone.GetHeightAttr().Get() == pytest.approx(1.2)
+
+
+def test_import_obj_and_gltf(tmp_path: Path) -> None:
+    data = Path(__file__).resolve().parent / "data"
+    for src, n in ((data / "meshes" / "groups.obj", None), (data / "gltf" / "CesiumMan.glb", 1)):
+        out = tmp_path / f"{src.stem}.usda"
+        r = run_cli("import", src, "-o", out)
+        assert r.code == 0, r
+        stage = Usd.Stage.Open(str(out))
+        assert validate(stage) == []
+        prims = stage.GetDefaultPrim().GetChild("Geom").GetChildren()
+        facesets = load_geometry(src)
+        assert len(prims) == len(facesets) == (n or len(facesets))
+        for prim, fs in zip(prims, facesets, strict=True):
+            mesh = UsdGeom.Mesh(prim)
+            assert list(mesh.GetFaceVertexCountsAttr().Get()) == fs.face_vertex_counts.tolist()
+            np.testing.assert_allclose(np.array(mesh.GetPointsAttr().Get()), fs.points, atol=1e-6)

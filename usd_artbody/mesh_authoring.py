@@ -129,6 +129,9 @@ def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd
     matrix = prim_info.get("matrix")
     if kind not in ("Cube", "Sphere", "Cylinder", "Cone") or matrix is None:
         return None
+    full = {"Cylinder": {"SIDES", "TOP", "BOTTOM"}, "Cone": {"SIDES", "BOTTOM"}}
+    if kind in full and set(prim_info.get("parts", full[kind])) != full[kind]:
+        return None  # an open cylinder or cone is no USD implicit prim: keep the mesh
     m = np.asarray(matrix, dtype=np.float64)
     if kind == "Cube":
         size = np.asarray(prim_info.get("size", (2.0, 2.0, 2.0)), dtype=np.float64)
@@ -144,7 +147,7 @@ def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd
     else:
         cls = UsdGeom.Cylinder if kind == "Cylinder" else UsdGeom.Cone
         geom = cls.Define(stage, path)
-        r = float(prim_info.get("radius", 1.0))
+        r = float(prim_info.get("radius", prim_info.get("bottomRadius", 1.0)))
         h = float(prim_info.get("height", 2.0))
         geom.CreateRadiusAttr(r)
         geom.CreateHeightAttr(h)

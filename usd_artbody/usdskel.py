@@ -21,6 +21,7 @@ twice. Mapping:
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -270,3 +271,162 @@ def usdskel_skeleton_spec(stage: Usd.Stage):
             )
         )
     return spec
+
+
+@dataclass
+class SkinnedMesh:
+    """A smoothly skinned mesh imported from UsdSkel, in our joints' terms."""
+
+    name: str
+    points: np.ndarray  # (N, 3) in skeleton space at bind (geomBindTransform applied)
+    counts: np.ndarray
+    indices: np.ndarray
+    joint_indices: np.ndarray  # (N, k) into the body's joints (Rig order)
+    weights: np.ndarray  # (N, k)
+
+
+@dataclass
+class ImportedSkel:
+    """What :func:`import_usdskel` made: the body, its bind matrices in our joint frames (for
+    skinning: ``M_j(t) = W_j(t) @ inv(bind[j])``), and the skinned meshes."""
+
+    body: Body
+    bind: np.ndarray  # (n, 4, 4) skeleton-space bind matrices in our joint frames, Rig order
+    meshes: list[SkinnedMesh]
+    times: list[float]
+
+
+def _mat(m) -> np.ndarray:
+    return np.array(m, dtype=np.float64).T
+
+
+def import_usdskel(src: Usd.Stage, dst: Usd.Stage, name: str | None = None) -> ImportedSkel:
+    """Make a body on *dst* from *src*'s Skeleton and SkelAnimation (one key per time sample),
+    and return its smoothly skinned meshes.
+
+    Our joint frames keep +X along the link (the paper's convention), so each joint's frame is
+    UsdSkel's rest frame times a constant rotation ``C_j`` (re-aiming X along the link). Every
+    animated pose is converted exactly: ``W_ours(t) = W_skel(t) @ C_j`` and the local transforms
+    follow. Joints whose animated translation changes become free joints.
+    """
+    from usd_artbody.animation.interpolation import JointKeys
+    from usd_artbody.animation.keys import extend_time_range, write_keys
+
+    spec = usdskel_skeleton_spec(src)
+    skel = find_skeleton(src)
+    cache = UsdSkel.Cache()
+    root_prim = skel.GetPrim()
+    while root_prim and not root_prim.IsA(UsdSkel.Root):
+        root_prim = root_prim.GetParent()
+    if not root_prim:
+        raise ArtBodyError(f"{src.GetRootLayer().identifier}: the Skeleton is not in a SkelRoot")
+    cache.Populate(UsdSkel.Root(root_prim), Usd.PrimDefaultPredicate)
+    query = cache.GetSkelQuery(skel)
+    topo = query.GetTopology()
+    tokens = list(skel.GetJointsAttr().Get())
+    n = len(tokens)
+    parents = np.array(topo.GetParentIndices())
+    rest_skel = np.array(
+        [_mat(m) for m in query.ComputeJointSkelTransforms(Usd.TimeCode.Default(), True)]
+    )
+    anim = query.GetAnimQuery()
+    times = sorted(set(anim.GetJointTransformTimeSamples())) if anim else []
+    skel_world = _mat(UsdGeom.XformCache().GetLocalToWorldTransform(skel.GetPrim()))
+    # Free joints where the animated translation moves.
+    if times:
+        locals_t = np.array(
+            [[_mat(m) for m in query.ComputeJointLocalTransforms(t)] for t in times]
+        )
+        moving = np.ptp(locals_t[:, :, :3, 3], axis=0).max(axis=1) > 1e-6
+    else:
+        locals_t = np.zeros((0, n, 4, 4))
+        moving = np.zeros(n, dtype=bool)
+    for k, j in enumerate(spec.joints):
+        if moving[k]:
+            j.type = "free"
+        # Rest positions in skeleton space (the body carries the skeleton's world transform).
+        j.position = tuple(rest_skel[k][:3, 3].tolist())
+    spec.name = name or spec.name
+    # usdskel_skeleton_spec placed joints in world space; re-derive tails in skeleton space.
+    inv_world = np.linalg.inv(skel_world)
+    for j in spec.joints:
+        if j.tail is not None:
+            j.tail = tuple((inv_world[:3, :3] @ np.asarray(j.tail) + inv_world[:3, 3]).tolist())
+    from usd_artbody.skeleton_spec import build_body
+
+    body = build_body(dst, spec)
+    layer = body.layer
+    UsdGeom.Xformable(body.prim).ClearXformOpOrder()
+    UsdGeom.Xformable(body.prim).AddTransformOp().Set(Gf.Matrix4d(*skel_world.T.reshape(-1)))
+    rig = Rig.from_body(body)
+    order = [rig.names.index(j.name) for j in spec.joints]  # skeleton index -> rig index
+    ours_rest = rig.fk(rig.rest_dofs(), space="body")
+    # C_j = inv(S_rest_j) @ O_rest_j (a rotation: positions agree).
+    corr = np.array([np.linalg.inv(rest_skel[k]) @ ours_rest[order[k]] for k in range(n)])
+    bind_attr = skel.GetBindTransformsAttr().Get()
+    bind_skel = (
+        np.array([_mat(m) for m in bind_attr])
+        if bind_attr is not None and len(bind_attr) == n
+        else rest_skel
+    )
+    bind = np.empty((rig.count, 4, 4))
+    for k in range(n):
+        bind[order[k]] = bind_skel[k] @ corr[k]
+    # Animation: one linear key per time sample.
+    if times:
+        skel_t = np.array([[_mat(m) for m in query.ComputeJointSkelTransforms(t)] for t in times])
+        ours_world = skel_t @ corr[None]
+        local = np.empty_like(ours_world)
+        for k in range(n):
+            p = parents[k]
+            local[:, k] = (
+                ours_world[:, k] if p < 0 else np.linalg.inv(ours_world[:, p]) @ ours_world[:, k]
+            )
+        from usd_artbody.rotations import matrix_to_quat
+
+        q = matrix_to_quat(local[..., :3, :3])
+        tr = local[..., :3, 3]
+        q_rig = np.empty((len(times), rig.count, 4))
+        t_rig = np.empty((len(times), rig.count, 3))
+        q_rig[:, order] = q
+        t_rig[:, order] = tr
+        values = rig.dofs_from_local(q_rig, t_rig)
+        off = rig.dof_offsets
+        with Sdf.ChangeBlock():
+            for i, j in enumerate(body.joints()):
+                keys = JointKeys(
+                    np.array(times, dtype=np.float64),
+                    values[:, off[i] : off[i + 1]],
+                    ["linear"] * len(times),
+                )
+                write_keys(layer, j, keys)
+        extend_time_range(dst, np.array(times))
+    meshes = []
+    for sq in cache.ComputeSkelBindings(UsdSkel.Root(root_prim), Usd.PrimDefaultPredicate):
+        for skin_query in sq.GetSkinningTargets():
+            prim = skin_query.GetPrim()
+            if not prim.IsA(UsdGeom.Mesh):
+                continue
+            mesh = UsdGeom.Mesh(prim)
+            pts = np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64)
+            geom_bind = _mat(skin_query.GetGeomBindTransform())
+            pts_skel = pts @ geom_bind[:3, :3].T + geom_bind[:3, 3]
+            ji, jw = skin_query.ComputeVaryingJointInfluences(len(pts))
+            kk = skin_query.GetNumInfluencesPerComponent()
+            ji = np.asarray(ji).reshape(len(pts), kk)
+            jw = np.asarray(jw, dtype=np.float64).reshape(len(pts), kk)
+            jorder = skin_query.GetJointOrder()
+            if jorder:
+                to_skel = np.array([tokens.index(t) for t in jorder])
+                ji = to_skel[ji]
+            meshes.append(
+                SkinnedMesh(
+                    prim.GetName(),
+                    pts_skel,
+                    np.asarray(mesh.GetFaceVertexCountsAttr().Get()),
+                    np.asarray(mesh.GetFaceVertexIndicesAttr().Get()),
+                    np.array(order)[ji],
+                    jw,
+                )
+            )
+    return ImportedSkel(body, bind, meshes, times)

@@ -1,0 +1,123 @@
+"""Skin deformation (the paper's future work): smooth weights from the bound skeleton and
+linear blend skinning, vectorised over points and frames.
+
+- :func:`smooth_weights` — up to four influences per point, normalised: each point's nearest
+  links (distance to the segment, as binding measures it) weighted by an inverse-distance
+  falloff; a point much nearer one link than any other stays rigid on it, points near a joint
+  blend the links meeting there.
+- :func:`lbs` — ``p' = sum_k w_k (M_{j_k} p)`` with ``M_j = W_j(t) B_j^-1`` (world joint
+  matrix at t times the inverse bind matrix), for one frame or many; it calls Pixar's
+  ``UsdSkel.SkinPointsLBS`` (faster here than numpy can be); :func:`lbs_numpy` is the numpy
+  reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usd_artbody.binding.nearest_bone import element_scores
+
+
+def skinning_matrices(world: np.ndarray, bind: np.ndarray) -> np.ndarray:
+    """``W_j(t) @ inv(B_j)``: (..., n, 4, 4) from world (..., n, 4, 4) and bind (n, 4, 4)."""
+    return world @ np.linalg.inv(bind)
+
+
+def lbs_numpy(
+    points: np.ndarray, joint_indices: np.ndarray, weights: np.ndarray, skin: np.ndarray
+) -> np.ndarray:
+    """Linear blend skinning in numpy (the reference for :func:`lbs`).
+
+    Parameters
+    ----------
+    points
+        (N, 3) rest points in skeleton space (bind pose).
+    joint_indices, weights
+        (N, k) influences per point (weights normalised; unused slots weight 0).
+    skin
+        (n, 4, 4) or (F, n, 4, 4) skinning matrices (:func:`skinning_matrices`).
+
+    Returns
+    -------
+    (N, 3) or (F, N, 3) deformed points. The matrices are blended per point (one gather of
+    the flattened 3x4 rows and a weighted sum), then applied once.
+    """
+    single = skin.ndim == 3
+    s = skin[None] if single else skin
+    p = np.asarray(points, dtype=np.float64)
+    w = np.asarray(weights, dtype=np.float64)
+    j = np.asarray(joint_indices)
+    x, y, z = p.T
+    out = np.empty((len(s), len(p), 3))
+    for f in range(len(s)):
+        rows = s[f, :, :3, :].reshape(len(s[f]), 12)
+        b = np.einsum("nk,nkc->nc", w, rows[j])
+        out[f, :, 0] = b[:, 0] * x + b[:, 1] * y + b[:, 2] * z + b[:, 3]
+        out[f, :, 1] = b[:, 4] * x + b[:, 5] * y + b[:, 6] * z + b[:, 7]
+        out[f, :, 2] = b[:, 8] * x + b[:, 9] * y + b[:, 10] * z + b[:, 11]
+    return out[0] if single else out
+
+
+def lbs(
+    points: np.ndarray, joint_indices: np.ndarray, weights: np.ndarray, skin: np.ndarray
+) -> np.ndarray:
+    """Linear blend skinning through Pixar's C++ ``UsdSkel.SkinPointsLBS``, frame by frame.
+
+    Same arguments and result as :func:`lbs_numpy`. This is the right tool here: on this
+    machine it is 3-4x faster than the numpy version (benchmarks/bench_skinning.py), and it
+    is exactly what UsdSkel clients compute.
+    """
+    from pxr import Gf, UsdSkel, Vt
+
+    single = skin.ndim == 3
+    s = skin[None] if single else skin
+    k = np.asarray(joint_indices).shape[1]
+    ji = Vt.IntArray.FromNumpy(
+        np.ascontiguousarray(np.asarray(joint_indices).reshape(-1), dtype=np.int32)
+    )
+    jw = Vt.FloatArray.FromNumpy(
+        np.ascontiguousarray(np.asarray(weights).reshape(-1), dtype=np.float32)
+    )
+    rest = np.ascontiguousarray(points, dtype=np.float32)
+    out = np.empty((len(s), len(rest), 3))
+    ident = Gf.Matrix4d(1)
+    for f in range(len(s)):
+        xf = Vt.Matrix4dArray.FromNumpy(np.ascontiguousarray(np.transpose(s[f], (0, 2, 1))))
+        pts = Vt.Vec3fArray.FromNumpy(rest)
+        if not UsdSkel.SkinPointsLBS(ident, xf, ji, jw, k, pts):
+            raise ValueError("UsdSkel.SkinPointsLBS refused the influences")
+        out[f] = np.asarray(pts)
+    return out[0] if single else out
+
+
+def smooth_weights(
+    points: np.ndarray,
+    origins: np.ndarray,
+    ends: np.ndarray,
+    influences: int = 4,
+    falloff: float = 4.0,
+    chunk: int = 65_536,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Up to *influences* (joint index, weight) per point from distances to the links.
+
+    Weights are ``d^-falloff`` over each point's nearest links, normalised; links more than
+    twice as far as the nearest one are dropped, so flesh in the middle of a bone stays rigid.
+    Returns ``(indices (N, k) int32, weights (N, k) float32)``.
+    """
+    n = len(origins)
+    k = min(influences, n)
+    guard = np.zeros(n, dtype=bool)
+    idx_out = np.zeros((len(points), k), dtype=np.int32)
+    w_out = np.zeros((len(points), k), dtype=np.float32)
+    for s in range(0, len(points), chunk):
+        p = points[s : s + chunk]
+        d = element_scores(p, origins, ends, guard, guard)
+        order = np.argsort(d, axis=1)[:, :k]
+        dk = np.take_along_axis(d, order, axis=1)
+        near = np.maximum(dk[:, :1], 1e-9 * (1 + dk.max()))
+        w = (np.maximum(dk, near) / near) ** -falloff
+        w[dk > 2.0 * near] = 0.0
+        w /= w.sum(axis=1, keepdims=True)
+        idx_out[s : s + chunk] = order
+        w_out[s : s + chunk] = w
+    return idx_out, w_out
