@@ -89,17 +89,94 @@ def test_usdz_package(bound_human: Path, tmp_path: Path) -> None:
 
 
 def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
-    """Pixar's lbs.usda: its Skeleton seeds a body (joints at their bind positions) and its own
+    """Pixar's lbs.usda: its Skeleton seeds a body (joints at their rest positions) and its own
     meshes bind to it without calibration (same file)."""
     src = Path(__file__).resolve().parent / "data" / "usdskel" / "lbs.usda"
     out = tmp_path / "body.usda"
     assert run_cli("new", out, "--from", src).code == 0
-    rows = json.loads(run_cli("fk", out, "--json").out)
-    np.testing.assert_allclose(
-        [r["origin"] for r in rows], [[0, 0, 0], [1, 0, 0], [2, 0, 0]], atol=1e-9
-    )
-    np.testing.assert_allclose([r["end"] for r in rows][:2], [[1, 0, 0], [2, 0, 0]], atol=1e-9)
+    from usd_artbody.body import Body
+    from usd_artbody.rig import Rig
+
+    stage = Usd.Stage.Open(str(out))
+    rig = Rig.from_body(Body.find(stage))
+    origins, ends = rig.link_points(rig.fk(rig.rest_dofs()))
+    np.testing.assert_allclose(origins, [[0, 0, 0], [1, 0, 0], [2, 0, 0]], atol=1e-6)
+    np.testing.assert_allclose(ends[:2], [[1, 0, 0], [2, 0, 0]], atol=1e-6)
+    rows = json.loads(run_cli("fk", out, "--json", "--time", "1").out)
+    assert len(rows) == 3
     bound = tmp_path / "bound.usda"
     r = run_cli("bind", src, "--skeleton", src, "-o", bound)
     assert r.code == 0, r
     assert validate(Usd.Stage.Open(str(bound))) == []
+
+
+def test_import_lbs_matches_pixars_baked_points() -> None:
+    """Pixar's lbs.usda imported as a body: our joint transforms and our skinned points at
+    time codes 1..30 equal the points Pixar's C++ baked into lbs.baked.usda (<= 1e-5)."""
+    from usd_artbody.rig import Rig, read_local
+    from usd_artbody.skinning import lbs, lbs_numpy, skinning_matrices
+    from usd_artbody.usdskel import import_usdskel
+
+    data = Path(__file__).resolve().parent / "data" / "usdskel"
+    src = Usd.Stage.Open(str(data / "lbs.usda"))
+    baked = Usd.Stage.Open(str(data / "lbs.baked.usda"))
+    dst = Usd.Stage.CreateInMemory()
+    imp = import_usdskel(src, dst)
+    assert imp.times == [float(t) for t in range(1, 31)]
+    assert sorted(m.name for m in imp.meshes) == [
+        "Mesh",
+        "MeshWithFaceVaryingNormals",
+        "MeshWithNormals",
+    ]
+    skel = UsdSkel.Skeleton(src.GetPrimAtPath("/Root/Skeleton"))
+    cache = UsdSkel.Cache()
+    cache.Populate(UsdSkel.Root(src.GetPrimAtPath("/Root")), Usd.PrimDefaultPredicate)
+    query = cache.GetSkelQuery(skel)
+    body = imp.body
+    for t in imp.times:
+        rig = Rig.from_body(body, t)
+        q, tr = read_local(body, rig, t)
+        world = rig.world_matrices(q, tr)
+        # Joint origins equal UsdSkel's joint world positions.
+        ref = np.array(
+            [np.array(m).T for m in query.ComputeJointWorldTransforms(UsdGeom.XformCache(t))]
+        )
+        order = [rig.names.index(n) for n in ("joint1", "joint2", "joint3")]
+        np.testing.assert_allclose(world[order][:, :3, 3], ref[:, :3, 3], atol=1e-5)
+        skin = skinning_matrices(rig.world_matrices(q, tr, space="body"), imp.bind)
+        for m in imp.meshes:
+            ours = lbs(m.points, m.joint_indices, m.weights, skin)
+            np.testing.assert_allclose(
+                lbs_numpy(m.points, m.joint_indices, m.weights, skin), ours, atol=1e-5
+            )
+            ours_w = ours @ rig.root_matrix[:3, :3].T + rig.root_matrix[:3, 3]
+            prim = baked.GetPrimAtPath(f"/Root/{m.name}")
+            pts = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(t), dtype=np.float64)
+            xf = np.array(UsdGeom.XformCache(t).GetLocalToWorldTransform(prim)).T
+            expected = pts @ xf[:3, :3].T + xf[:3, 3]
+            assert np.abs(ours_w - expected).max() <= 1e-5 * max(1.0, np.abs(expected).max())
+
+
+def test_new_from_usdskel_and_export_round_trip(tmp_path: Path) -> None:
+    """artbody new --from lbs.usda keeps the animation and the smooth skins; export-skel of
+    that body, baked by Pixar, gives lbs.baked.usda's points again."""
+    data = Path(__file__).resolve().parent / "data" / "usdskel"
+    body_stage = tmp_path / "body.usda"
+    assert run_cli("new", body_stage, "--from", data / "lbs.usda").code == 0
+    stage = Usd.Stage.Open(str(body_stage))
+    assert validate(stage) == []
+    assert stage.GetStartTimeCode() == 1 and stage.GetEndTimeCode() == 30
+    skin = [p.GetName() for p in stage.GetPrimAtPath("/Root/SmoothSkin").GetChildren()]
+    assert sorted(skin) == ["Mesh", "MeshWithFaceVaryingNormals", "MeshWithNormals"]
+    out = tmp_path / "skel.usda"
+    assert run_cli("export-skel", body_stage, "-o", out).code == 0
+    baked_copy = tmp_path / "ours_baked.usda"
+    shutil.copy(out, baked_copy)
+    ours = Usd.Stage.Open(str(baked_copy))
+    assert UsdSkel.BakeSkinning(UsdSkel.Root(ours.GetDefaultPrim()), Gf.Interval(1, 30))
+    pixar = Usd.Stage.Open(str(data / "lbs.baked.usda"))
+    for t in (1.0, 10.0, 20.0, 30.0):
+        got = _xform_world_points(ours, t)
+        want = _xform_world_points(pixar, t)
+        for name in skin:
+            np.testing.assert_allclose(got[name], want[name], atol=1e-5)

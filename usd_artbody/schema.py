@@ -44,6 +44,11 @@ SOURCE_NODE = "artbody:sourceNode"
 SOURCE_FACE_INDICES = "artbody:sourceFaceIndices"
 CONNECTION_CASE = "artbody:connectionCase"
 BIND_FLAG = "artbody:bindFlag"
+SKIN_INFLUENCES = "artbody:skin:influences"
+SKIN_JOINT_INDICES = "artbody:skin:jointIndices"
+SKIN_JOINT_WEIGHTS = "artbody:skin:jointWeights"
+SKIN_BIND_TRANSFORMS = "artbody:skin:bindTransforms"  # matrix4d[] on the SmoothSkin scope
+SMOOTH_SKIN = "SmoothSkin"
 
 JOINT_TYPES = ("revolute", "prismatic", "cylindrical", "universal", "ball", "free", "fixed")
 AXES = ("X", "Y", "Z")

@@ -57,12 +57,23 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
 
 def body_on_stage(stage: Usd.Stage, ref: str) -> Body:
     """Put the skeleton *ref* names on *stage* (its edit layer) and return the body."""
-    spec = skeleton_spec_of(ref)
+    if Path(ref).suffix.lower() in USD_EXT and Path(ref).is_file():
+        spec = None
+    else:
+        spec = skeleton_spec_of(ref)
     if spec is not None:
         return build_body(stage, spec)
-    from usd_artbody.authoring import open_stage
+    from usd_artbody.authoring import has_api, open_stage
+    from usd_artbody.schema import BODY_ROOT_API
 
     src = open_stage(ref)
+    if not any(has_api(prim, BODY_ROOT_API) for prim in src.Traverse()):
+        # A UsdSkel stage: its skeleton, its animation as keys, its smooth skins.
+        from usd_artbody.usdskel import import_usdskel, write_smooth_skin
+
+        imported = import_usdskel(src, stage)
+        write_smooth_skin(stage, imported)
+        return imported.body
     body = Body.find(src)
     layer = stage.GetEditTarget().GetLayer()
     src_layer = src.GetRootLayer()

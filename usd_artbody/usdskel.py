@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
 
+from usd_artbody import schema as S
 from usd_artbody.authoring import atomic_output
 from usd_artbody.body import Body
 from usd_artbody.errors import ArtBodyError
@@ -65,8 +66,9 @@ def _skin_meshes(stage: Usd.Stage, body: Body, rig: Rig):
     index = {p: i for i, p in enumerate(rig.paths)}
     world = rig.fk(rig.rest_dofs(), space="body")
     out = []
+    smooth = body.path.AppendChild(S.SMOOTH_SKIN)
     for prim in Usd.PrimRange(body.prim):
-        if not prim.IsA(UsdGeom.Gprim):
+        if not prim.IsA(UsdGeom.Gprim) or prim.GetPath().HasPrefix(smooth):
             continue
         parent = prim.GetParent()
         while parent and str(parent.GetPath()) not in index and parent != body.prim:
@@ -126,7 +128,17 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
     skel.CreateJointNamesAttr(Vt.TokenArray(rig.names))
     rest_local = rigid_matrix(rig.rest_orient, rig.rest_translate)
     skel.CreateRestTransformsAttr(_gf_matrices(rest_local))
-    skel.CreateBindTransformsAttr(_gf_matrices(rig.fk(rig.rest_dofs(), space="body")))
+    rest_body = rig.fk(rig.rest_dofs(), space="body")
+    scope = body.prim.GetChild(S.SMOOTH_SKIN)
+    stored = scope.GetAttribute(S.SKIN_BIND_TRANSFORMS).Get() if scope else None
+    bind = (
+        np.array([np.array(m).T for m in stored])
+        if stored is not None and len(stored) == rig.count
+        else rest_body
+    )
+    skel.CreateBindTransformsAttr(_gf_matrices(bind))
+    # Rigid pieces are at rest; with a different bind pose, move them to bind space.
+    to_bind = bind @ np.linalg.inv(rest_body)
     UsdSkel.BindingAPI.Apply(skel.GetPrim())
     # Animation: the authored pose at each sampled time (or the default pose).
     anim = UsdSkel.Animation.Define(dst, skel.GetPath().AppendChild("Anim"))
@@ -152,8 +164,28 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
     # Skin: rigid per-vertex influences.
     geom = UsdGeom.Scope.Define(dst, root_path.AppendChild("Geom")).GetPath()
     meshes = _skin_meshes(src, body, rig)
-    names = unique_names([m[0] for m in meshes])
-    for (_, pts, counts, idx, j, dc), name in zip(meshes, names, strict=True):
+    smooth_meshes = []
+    if scope:
+        for prim in scope.GetChildren():
+            if not prim.IsA(UsdGeom.Mesh):
+                continue
+            k = int(prim.GetAttribute(S.SKIN_INFLUENCES).Get() or 0)
+            m = UsdGeom.Mesh(prim)
+            smooth_meshes.append(
+                (
+                    prim.GetName(),
+                    np.asarray(m.GetPointsAttr().Get(), float),
+                    np.asarray(m.GetFaceVertexCountsAttr().Get()),
+                    np.asarray(m.GetFaceVertexIndicesAttr().Get()),
+                    np.asarray(prim.GetAttribute(S.SKIN_JOINT_INDICES).Get()),
+                    np.asarray(prim.GetAttribute(S.SKIN_JOINT_WEIGHTS).Get()),
+                    k,
+                    m.GetDisplayColorAttr().Get(),
+                )
+            )
+    names = unique_names([m[0] for m in meshes] + [m[0] for m in smooth_meshes])
+    for (_, pts, counts, idx, j, dc), name in zip(meshes, names, strict=False):
+        pts = pts @ to_bind[j][:3, :3].T + to_bind[j][:3, 3]
         mesh = UsdGeom.Mesh.Define(dst, geom.AppendChild(name))
         mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, np.float32)))
         mesh.CreateFaceVertexCountsAttr(
@@ -173,6 +205,27 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
         )
         binding.CreateJointWeightsPrimvar(False, 1).Set(
             Vt.FloatArray.FromNumpy(np.ones(n, dtype=np.float32))
+        )
+        binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1))
+    for (_, pts, counts, idx, ji, jw, k, dc), name in zip(
+        smooth_meshes, names[len(meshes) :], strict=True
+    ):
+        mesh = UsdGeom.Mesh.Define(dst, geom.AppendChild(name))
+        mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(pts, np.float32)))
+        mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(counts.astype(np.int32)))
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(idx.astype(np.int32)))
+        mesh.CreateExtentAttr(
+            Vt.Vec3fArray(
+                [Gf.Vec3f(*map(float, pts.min(axis=0))), Gf.Vec3f(*map(float, pts.max(axis=0)))]
+            )
+        )
+        if dc:
+            mesh.CreateDisplayColorAttr(dc)
+        binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+        binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+        binding.CreateJointIndicesPrimvar(False, k).Set(Vt.IntArray.FromNumpy(ji.astype(np.int32)))
+        binding.CreateJointWeightsPrimvar(False, k).Set(
+            Vt.FloatArray.FromNumpy(jw.astype(np.float32))
         )
         binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1))
     return root_path
@@ -430,3 +483,41 @@ def import_usdskel(src: Usd.Stage, dst: Usd.Stage, name: str | None = None) -> I
                 )
             )
     return ImportedSkel(body, bind, meshes, times)
+
+
+def write_smooth_skin(stage: Usd.Stage, imported: ImportedSkel) -> list[Sdf.Path]:
+    """Store imported smooth skins under ``/<Body>/SmoothSkin``: Meshes at bind in body space
+    with ``artbody:skin:*`` influences (joint indices in depth-first order), and the bind
+    matrices (our joint frames) as ``artbody:skin:bindTransforms`` on the scope."""
+    body = imported.body
+    scope_path = body.path.AppendChild(S.SMOOTH_SKIN)
+    scope = UsdGeom.Scope.Define(stage, scope_path)
+    scope.GetPrim().CreateAttribute(
+        S.SKIN_BIND_TRANSFORMS, Sdf.ValueTypeNames.Matrix4dArray, True
+    ).Set(_gf_matrices(imported.bind))
+    names = unique_names([m.name for m in imported.meshes])
+    paths = []
+    for m, name in zip(imported.meshes, names, strict=True):
+        mesh = UsdGeom.Mesh.Define(stage, scope_path.AppendChild(name))
+        pts = np.ascontiguousarray(m.points, np.float32)
+        mesh.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pts))
+        mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(m.counts.astype(np.int32)))
+        mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(m.indices.astype(np.int32)))
+        mesh.CreateExtentAttr(
+            Vt.Vec3fArray(
+                [Gf.Vec3f(*map(float, pts.min(axis=0))), Gf.Vec3f(*map(float, pts.max(axis=0)))]
+            )
+        )
+        prim = mesh.GetPrim()
+        prim.ApplyAPI(S.SKIN_API)
+        vt = Sdf.ValueTypeNames
+        prim.CreateAttribute(S.SKIN_INFLUENCES, vt.Int, False).Set(int(m.weights.shape[1]))
+        prim.CreateAttribute(S.SKIN_JOINT_INDICES, vt.IntArray, False).Set(
+            Vt.IntArray.FromNumpy(np.ascontiguousarray(m.joint_indices.reshape(-1), np.int32))
+        )
+        prim.CreateAttribute(S.SKIN_JOINT_WEIGHTS, vt.FloatArray, False).Set(
+            Vt.FloatArray.FromNumpy(np.ascontiguousarray(m.weights.reshape(-1), np.float32))
+        )
+        prim.CreateAttribute(S.SOURCE_FACESET, vt.String, False).Set(m.name)
+        paths.append(mesh.GetPath())
+    return paths

@@ -6,6 +6,7 @@ when it runs, touches the specs it changes (for the journal) and writes through 
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,7 +17,7 @@ from usd_artbody import schema as S
 from usd_artbody.authoring import clear_time_samples, set_attr
 from usd_artbody.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
 from usd_artbody.commands.registry import Param, Result, command
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import CommandError, StageError
 from usd_artbody.rotations import euler_to_quat, quat_conj, quat_mul, quat_rotate
 from usd_artbody.skeleton_spec import TEMPLATES, build_body, load_template
 
@@ -65,11 +66,16 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
 def new_body(ctx, template: str | None, from_file: str | None, name: str | None) -> Result:
     if template and from_file:
         raise CommandError("new-body: give --template or --from, not both")
-    from usd_artbody.skeleton_sources import body_on_stage, skeleton_spec_of
+    from usd_artbody.skeleton_sources import USD_EXT, body_on_stage, skeleton_spec_of
 
-    spec = skeleton_spec_of(from_file) if from_file else load_template(template or "human20")
+    usd = bool(from_file) and Path(from_file).suffix.lower() in USD_EXT
+    spec = (
+        None
+        if usd
+        else (skeleton_spec_of(from_file) if from_file else load_template(template or "human20"))
+    )
     ctx.touch(Sdf.Path.absoluteRootPath)
-    if spec is None:  # a body stage: copy its body
+    if spec is None:  # a body stage (its body is copied) or a UsdSkel stage (imported)
         src_name = body_name_of(from_file)
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(src_name), deep=True)
         body = body_on_stage(ctx.stage, from_file)
@@ -86,9 +92,13 @@ def new_body(ctx, template: str | None, from_file: str | None, name: str | None)
 def body_name_of(path: str) -> str:
     """Name of the body prim in a body stage."""
     from usd_artbody.authoring import open_stage
+    from usd_artbody.usdskel import find_skeleton
 
     stage = open_stage(path)
-    return Body.find(stage).name
+    try:
+        return Body.find(stage).name
+    except StageError:
+        return find_skeleton(stage).GetPrim().GetParent().GetName() or "Body"
 
 
 # -- add / delete / rename / reparent ---------------------------------------------------------
