@@ -71,6 +71,26 @@ def _run(ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report
     return body, result, options
 
 
+def _adopt_units(ctx, geometry, result) -> None:
+    """A skeleton calibrated onto a USD geometry stage now lives in that stage's units: take
+    its metersPerUnit and upAxis (other formats carry no units)."""
+    from pxr import Sdf, Usd, UsdGeom
+
+    if result.calibration.mode == "none" or Path(geometry).suffix.lower() not in (
+        ".usd",
+        ".usda",
+        ".usdc",
+        ".usdz",
+    ):
+        return
+    layer = Sdf.Layer.FindOrOpen(str(geometry))
+    if layer is None or not layer.pseudoRoot.HasInfo("metersPerUnit"):
+        return
+    geo = Usd.Stage.Open(layer)
+    ctx.touch(Sdf.Path.absoluteRootPath)
+    UsdGeom.SetStageMetersPerUnit(ctx.stage, UsdGeom.GetStageMetersPerUnit(geo))
+
+
 def _summary(result, geometry) -> str:
     c = result.case_counts()
     return (
@@ -94,9 +114,11 @@ def bind(
     )
     ctx.touch(body.path, deep=True)
     paths = write_binding(ctx.stage, body, result, keep_primitives=bool(keep_primitives))
+    _adopt_units(ctx, geometry, result)
     return Result(
         _summary(result, geometry),
         {
+            "calibration": result.calibration.to_json(),
             "pieces": len(paths),
             "cases": result.case_counts(),
             "splits": result.splits,

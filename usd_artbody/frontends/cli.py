@@ -65,6 +65,22 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
+    p = sub.add_parser(
+        "demo",
+        help="run the paper's experiment on built-in data: skeleton, binding, walk, pictures",
+        description="Run the paper's experiment (section 5) on built-in data: a human model of "
+        "separate parts, the 20-joint skeleton calibrated onto it, skin-skeleton binding, a "
+        "keyed walk cycle; writes demo.usda, demo.usdz, the binding report and pictures.",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        default="artbody_demo",
+        metavar="DIR",
+        help="folder for the results (default: ./artbody_demo)",
+    )
+    p.add_argument("--no-pictures", action="store_true", help="skip the PNG and GIF")
+
     p = sub.add_parser("new", help=_QUERY_HELP["new"], description=_QUERY_HELP["new"])
     p.add_argument("output", metavar="OUT.usda", help="the stage to write (.usda/.usdc/.usd)")
     g = p.add_mutually_exclusive_group()
@@ -354,6 +370,16 @@ def cmd_export_skel(args) -> int:
     return 0
 
 
+def cmd_demo(args) -> int:
+    from usd_artbody.demo import run_demo
+
+    files = run_demo(args.output, pictures=not args.no_pictures)
+    print("results:")
+    for what, path in files.items():
+        print(f"  {what:<10} {path}")
+    return 0
+
+
 def cmd_render(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.errors import CommandError
@@ -415,6 +441,7 @@ _HANDLERS = {
     "import": cmd_import,
     "export-skel": cmd_export_skel,
     "render": cmd_render,
+    "demo": cmd_demo,
     "bind": cmd_bind,
 }
 

@@ -1,0 +1,42 @@
+"""artbody demo: the paper's experiment on built-in data, end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from pxr import Usd, UsdGeom
+
+from tests.conftest import run_cli
+from usd_artbody.validation import validate
+
+
+def test_demo_writes_everything(tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    r = run_cli("demo", "-o", out)
+    assert r.code == 0, r
+    for name in (
+        "mannequin.usda",
+        "demo.usda",
+        "demo.usdz",
+        "binding_report.txt",
+        "binding_report.json",
+        "demo.png",
+        "walk.gif",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    stage = Usd.Stage.Open(str(out / "demo.usda"))
+    assert validate(stage) == []
+    assert validate(Usd.Stage.Open(str(out / "demo.usdz"))) == []
+    assert stage.GetEndTimeCode() == 48 and stage.GetTimeCodesPerSecond() == 24
+    report = json.loads((out / "binding_report.json").read_text())
+    assert report["calibration"]["mode"] == "axis"
+    assert sum(report["cases"].values()) == 18
+    # The walk moves the body forward: the pelvis travels 0.7 m per 24-frame cycle
+    # (the skeleton is calibrated into the mannequin's centimetres, about 100x).
+    pelvis = stage.GetPrimAtPath("/Human/pelvis")
+    z0 = np.array(UsdGeom.XformCache(0).GetLocalToWorldTransform(pelvis))[3, :3]
+    z1 = np.array(UsdGeom.XformCache(24).GetLocalToWorldTransform(pelvis))[3, :3]
+    assert 60 < z1[2] - z0[2] < 80
+    assert "done" in r.out

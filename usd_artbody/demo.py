@@ -1,0 +1,134 @@
+"""The paper's experiment on built-in data (section 5): load human geometry, define the
+joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
+
+- ``mannequin.usda`` — the built-in human geometry (separate parts, in centimetres, as a
+  general modeller would make it; :func:`usd_artbody.sample_data.procedural_human`);
+- ``demo.usda`` — the 20-joint skeleton calibrated onto it (eq. 3), the bound skin under its
+  joints, and a keyed walk cycle;
+- ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
+- ``binding_report.txt`` / ``.json`` — the candidate table after every pass;
+- ``demo.png`` and ``walk.gif`` — pictures.
+
+Every step goes through the command registry, as a user of the CLI or usdview would.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from pxr import Sdf, Usd, UsdGeom
+
+from usd_artbody.authoring import save_layer
+from usd_artbody.commands import Editor
+from usd_artbody.mesh_authoring import author_facesets
+from usd_artbody.sample_data import procedural_human
+
+FPS = 24.0
+CYCLE = 24  # frames per walk cycle
+
+
+def walk_keys(
+    frames: int = 2 * CYCLE, step: int = 3, unit: float = 1.0
+) -> dict[str, list[tuple[float, list]]]:
+    """Keys of a simple walk: legs swing and bend, arms swing opposite, the pelvis moves
+    forward and bobs. Values per joint type of the human20 template: degrees, and metres times
+    *unit* (the calibration's scale: stage units per metre of the template)."""
+    keys: dict[str, list[tuple[float, list]]] = {}
+
+    def add(joint: str, t: float, values: list[float]) -> None:
+        keys.setdefault(joint, []).append((t, values))
+
+    stride = 0.7  # metres per cycle
+    for f in range(0, frames + 1, step):
+        ph = 2 * math.pi * f / CYCLE
+        s, c = math.sin(ph), math.cos(ph)
+        bob, ahead = (0.02 * abs(c) - 0.01) * unit, stride * f / CYCLE * unit
+        add("pelvis", f, [bob, 0.0, ahead, 0.0, 4 * s, 0.0])
+        add("l_hip", f, [0.0, -25 * s, 0.0])
+        add("r_hip", f, [0.0, 25 * s, 0.0])
+        add("l_knee", f, [max(0.0, 50 * math.sin(ph + math.pi / 2))])
+        add("r_knee", f, [max(0.0, 50 * math.sin(ph - math.pi / 2))])
+        add("l_ankle", f, [-10 * c, 0.0])
+        add("r_ankle", f, [10 * c, 0.0])
+        add("l_shoulder", f, [20 * s, 0.0, -75.0])
+        add("r_shoulder", f, [20 * s, 0.0, 75.0])
+        add("l_elbow", f, [-20 - 10 * s])
+        add("r_elbow", f, [-20 + 10 * s])
+        add("spine", f, [0.0, 0.0, 3 * s])
+    return keys
+
+
+def run_demo(
+    out_dir: str | Path = "artbody_demo",
+    progress: Callable[[str], None] = print,
+    pictures: bool = True,
+) -> dict[str, Path]:
+    """Run the whole experiment into *out_dir*; returns the files written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+
+    def step(msg: str) -> None:
+        progress(f"[{time.perf_counter() - t0:5.1f}s] {msg}")
+
+    files: dict[str, Path] = {}
+    # (1) the geometry, as a modeller would hand it over
+    step("writing the built-in human geometry (18 parts, centimetres)")
+    geo_layer = Sdf.Layer.CreateAnonymous(".usda")
+    geo = Usd.Stage.Open(geo_layer)
+    UsdGeom.SetStageUpAxis(geo, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(geo, 0.01)
+    author_facesets(geo, Sdf.Path("/Mannequin"), procedural_human())
+    geo.SetDefaultPrim(geo.GetPrimAtPath("/Mannequin"))
+    files["geometry"] = save_layer(geo_layer, out / "mannequin.usda")
+    # (2) the joints: the paper's 20-joint human
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    stage = Usd.Stage.Open(layer)
+    ed = Editor(stage)
+    step("creating the 20-joint skeleton (human20)")
+    ed.run("new-body", template="human20")
+    # (3) skin-skeleton binding, calibrating the skeleton onto the geometry (eq. 3)
+    step("binding: calibration, overlapping, grouping, connection tests, splits")
+    r = ed.run(
+        "bind",
+        geometry=str(files["geometry"]),
+        report=str(out / "binding_report.json"),
+        report_text=str(out / "binding_report.txt"),
+    )
+    step(r.message)
+    files["report"] = out / "binding_report.txt"
+    # (4) motion: a walk cycle, keyed
+    step("keying a walk cycle (2 cycles, cubic keys every 3 frames)")
+    for joint in ("l_shoulder", "r_shoulder"):
+        ed.run("set", joint=joint, rotation_order="ZXY")  # lower the arm, then swing it
+    unit = float(sum(r.data["calibration"]["scale"]) / 3)
+    for joint, ks in walk_keys(unit=unit).items():
+        for t, values in ks:
+            ed.run("key", joint=joint, values=values, time=t, interpolation="cubic")
+    ed.run("time-range", start=0, end=2 * CYCLE, fps=FPS)
+    files["stage"] = save_layer(layer, out / "demo.usda")
+    step(f"wrote {files['stage']}")
+    from usd_artbody.usdskel import export_usdskel
+
+    files["usdz"] = export_usdskel(stage, out / "demo.usdz")
+    step(f"wrote {files['usdz']} (UsdSkel form)")
+    if pictures:
+        from usd_artbody.render import render
+
+        files["picture"] = render(
+            stage,
+            out / "demo.png",
+            time=0,
+            view="three-quarter",
+            title="human20 bound to the mannequin",
+        )
+        step(f"wrote {files['picture']}")
+        files["animation"] = render(
+            stage, out / "walk.gif", frames=(0, CYCLE - 1), view="side", size=400
+        )
+        step(f"wrote {files['animation']}")
+    step("done")
+    return files
