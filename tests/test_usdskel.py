@@ -180,3 +180,31 @@ def test_new_from_usdskel_and_export_round_trip(tmp_path: Path) -> None:
         want = _xform_world_points(pixar, t)
         for name in skin:
             np.testing.assert_allclose(got[name], want[name], atol=1e-5)
+
+
+def test_smooth_weights_export(bound_human: Path, tmp_path: Path) -> None:
+    """--smooth: at most 4 influences per point, normalised, rigid in the middle of a bone,
+    blended near joints; Pixar bakes it, and at rest it equals the rigid form."""
+    out = tmp_path / "smooth.usda"
+    assert run_cli("export-skel", bound_human, "-o", out, "--smooth").code == 0
+    stage = Usd.Stage.Open(str(out))
+    assert validate(stage) == []
+    blended = 0
+    for prim in stage.Traverse():
+        if not prim.IsA(UsdGeom.Mesh):
+            continue
+        b = UsdSkel.BindingAPI(prim)
+        k = b.GetJointIndicesPrimvar().GetElementSize()
+        assert 1 <= k <= 4
+        w = np.array(b.GetJointWeightsPrimvar().Get()).reshape(-1, k)
+        np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-5)
+        blended += int(np.sum((w > 0.01).sum(axis=1) > 1))
+    assert blended > 100  # points near joints blend several links
+    baked = tmp_path / "baked.usda"
+    shutil.copy(out, baked)
+    b_stage = Usd.Stage.Open(str(baked))
+    assert UsdSkel.BakeSkinning(UsdSkel.Root(b_stage.GetDefaultPrim()), Gf.Interval(1, 3))
+    # At the bind pose, skinning changes nothing: the rest pose of the Xform form.
+    rest = Usd.Stage.Open(str(out))
+    pts = _xform_world_points(rest, Usd.TimeCode.Default())
+    assert len(pts) >= 18

@@ -34,6 +34,7 @@ from usd_artbody.errors import ArtBodyError
 from usd_artbody.mesh_authoring import unique_names
 from usd_artbody.rig import Rig, read_local
 from usd_artbody.rotations import rigid_matrix
+from usd_artbody.skinning import smooth_weights
 
 
 def _gf_matrices(m: np.ndarray) -> Vt.Matrix4dArray:
@@ -99,8 +100,15 @@ def _skin_meshes(stage: Usd.Stage, body: Body, rig: Rig):
     return out
 
 
-def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) -> Sdf.Path:
-    """Write the UsdSkel form of *src*'s body into *dst*; returns the SkelRoot path."""
+def build_usdskel(
+    src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None, smooth: bool = False
+) -> Sdf.Path:
+    """Write the UsdSkel form of *src*'s body into *dst*; returns the SkelRoot path.
+
+    ``smooth``: the bound pieces get smooth weights (:func:`usd_artbody.skinning.
+    smooth_weights`, up to 4 influences among the piece's joint, its parent and its children)
+    instead of one rigid influence per point.
+    """
     body = Body.find(src, body_path)
     rig = Rig.from_body(body)
     if rig.count == 0:
@@ -164,6 +172,7 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
     # Skin: rigid per-vertex influences.
     geom = UsdGeom.Scope.Define(dst, root_path.AppendChild("Geom")).GetPath()
     meshes = _skin_meshes(src, body, rig)
+    link_o, link_e = rig.link_points(bind)
     smooth_meshes = []
     if scope:
         for prim in scope.GetChildren():
@@ -200,12 +209,25 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
         binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
         binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
         n = len(pts)
-        binding.CreateJointIndicesPrimvar(False, 1).Set(
-            Vt.IntArray.FromNumpy(np.full(n, j, dtype=np.int32))
+        if smooth:
+            near = np.array(
+                [
+                    j,
+                    *([rig.parents[j]] if rig.parents[j] >= 0 else []),
+                    *np.nonzero(rig.parents == j)[0],
+                ]
+            )
+            sub_i, sub_w = smooth_weights(pts, link_o[near], link_e[near], influences=4)
+            ji, jw, k = near[sub_i].astype(np.int32), sub_w, sub_i.shape[1]
+        else:
+            ji, jw, k = np.full((n, 1), j, np.int32), np.ones((n, 1), np.float32), 1
+        binding.CreateJointIndicesPrimvar(False, k).Set(
+            Vt.IntArray.FromNumpy(np.ascontiguousarray(ji.reshape(-1), np.int32))
         )
-        binding.CreateJointWeightsPrimvar(False, 1).Set(
-            Vt.FloatArray.FromNumpy(np.ones(n, dtype=np.float32))
+        binding.CreateJointWeightsPrimvar(False, k).Set(
+            Vt.FloatArray.FromNumpy(np.ascontiguousarray(jw.reshape(-1), np.float32))
         )
+
         binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1))
     for (_, pts, counts, idx, ji, jw, k, dc), name in zip(
         smooth_meshes, names[len(meshes) :], strict=True
@@ -231,7 +253,7 @@ def build_usdskel(src: Usd.Stage, dst: Usd.Stage, body_path: str | None = None) 
     return root_path
 
 
-def export_usdskel(src: Usd.Stage, out: str | os.PathLike[str]) -> Path:
+def export_usdskel(src: Usd.Stage, out: str | os.PathLike[str], smooth: bool = False) -> Path:
     """Write the UsdSkel form of *src*'s body to .usda/.usdc/.usd/.usdz, atomically."""
     out = Path(out)
     ext = out.suffix.lower()
@@ -239,7 +261,7 @@ def export_usdskel(src: Usd.Stage, out: str | os.PathLike[str]) -> Path:
         raise ArtBodyError(f"{out}: export-skel writes .usda, .usdc, .usd or .usdz")
     layer = Sdf.Layer.CreateAnonymous(".usdc" if ext == ".usdz" else ext)
     dst = Usd.Stage.Open(layer)
-    build_usdskel(src, dst)
+    build_usdskel(src, dst, smooth=smooth)
     with atomic_output(out) as tmp:
         if ext == ".usdz":
             inner = tmp.with_suffix(".usdc")

@@ -114,6 +114,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda|.usdc|.usdz")
+    p.add_argument(
+        "--smooth",
+        action="store_true",
+        help="smooth weights (up to 4 influences "
+        "per point, from the links) instead of one rigid influence",
+    )
 
     p = sub.add_parser(
         "render",
@@ -365,7 +371,7 @@ def cmd_export_skel(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.usdskel import export_usdskel
 
-    out = export_usdskel(open_stage(args.stage), args.output)
+    out = export_usdskel(open_stage(args.stage), args.output, smooth=args.smooth)
     print(f"{out}: UsdSkel form of {args.stage}")
     return 0
 
