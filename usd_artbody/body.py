@@ -148,6 +148,7 @@ class Joint:
             self.rest_orient,
             q,
             t,
+            self.limits,
         )
 
     def set_dof_values(

@@ -118,12 +118,39 @@ def dof_motion(
     return q, t
 
 
+def _euler_within(e: np.ndarray, order: str, lo: np.ndarray | None, hi: np.ndarray | None):
+    """Of the two Euler triples of a rotation, the one inside the limits (or nearer them).
+
+    ``(a, b, c)`` and ``(a + 180, 180 - b, c + 180)`` (axes in the order of application) are
+    the same rotation; the canonical one has the middle angle within +-90 degrees, but limits
+    may allow more (a hip flexing 120 degrees)."""
+    if lo is None or lo.size != 3:
+        return e
+    a, b, c = (AXIS_INDEX[ch] for ch in order)
+    alt = e.copy()
+    alt[..., a] += 180.0
+    alt[..., b] = 180.0 - alt[..., b]
+    alt[..., c] += 180.0
+    alt = wrap_degrees(alt)
+
+    def excess(v: np.ndarray) -> np.ndarray:
+        return (np.maximum(lo - v, 0) + np.maximum(v - hi, 0)).sum(axis=-1)
+
+    return np.where((excess(alt) < excess(e) - 1e-9)[..., None], alt, e)
+
+
 def motion_to_dofs(
-    joint_type: str, axis: str, order: str, q_dof: np.ndarray, t_dof: np.ndarray
+    joint_type: str,
+    axis: str,
+    order: str,
+    q_dof: np.ndarray,
+    t_dof: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """DOF values ``(..., ndof)`` of a joint-frame motion (the inverse of :func:`dof_motion`).
 
-    Motion the type cannot express (e.g. a swing on a revolute joint) is dropped.
+    Motion the type cannot express (e.g. a swing on a revolute joint) is dropped. With
+    *limits*, ball and free joints read back the Euler triple that lies within them.
     """
     q_dof = np.asarray(q_dof, dtype=np.float64)
     t_dof = np.asarray(t_dof, dtype=np.float64)
@@ -140,10 +167,16 @@ def motion_to_dofs(
         first = np.degrees(np.arctan2(m[..., c, b], m[..., b, b]))
         second = np.degrees(np.arctan2(m[..., a, c], m[..., a, a]))
         return np.stack([first, second], axis=-1)
+    lo = hi = None
+    if limits is not None and np.asarray(limits[0]).size:
+        lo, hi = np.asarray(limits[0], dtype=np.float64), np.asarray(limits[1], dtype=np.float64)
     if joint_type == "ball":
-        return quat_to_euler(q_dof, order)
+        return _euler_within(quat_to_euler(q_dof, order), order, lo, hi)
     if joint_type == "free":
-        return np.concatenate([t_dof, quat_to_euler(q_dof, order)], axis=-1)
+        rot = quat_to_euler(q_dof, order)
+        if lo is not None:
+            rot = _euler_within(rot, order, lo[3:], hi[3:])
+        return np.concatenate([t_dof, rot], axis=-1)
     return np.zeros((*q_dof.shape[:-1], 0))
 
 
@@ -173,15 +206,17 @@ def dofs_from_local(
     rest_orient: np.ndarray,
     orient: np.ndarray,
     translate: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
-    """DOF values of a joint whose local transform is ``(orient, translate)``."""
+    """DOF values of a joint whose local transform is ``(orient, translate)`` (within
+    *limits* where the rotation allows two readings)."""
     rest_inv = quat_conj(np.asarray(rest_orient, dtype=np.float64))
     q_dof = quat_mul(rest_inv, np.asarray(orient, dtype=np.float64))
     t_dof = quat_rotate(
         np.broadcast_to(rest_inv, (*np.shape(translate)[:-1], 4)),
         np.asarray(translate, dtype=np.float64) - np.asarray(rest_translate, dtype=np.float64),
     )
-    values = motion_to_dofs(joint_type, axis, order, q_dof, t_dof)
+    values = motion_to_dofs(joint_type, axis, order, q_dof, t_dof, limits)
     # Rotational values read back from float quaternions: snap -0.0 and tiny noise.
     values[np.abs(values) < 1e-9] = 0.0
     return values

@@ -136,6 +136,7 @@ class Rig:
                 self.rest_orient[i],
                 q[..., i, :],
                 t[..., i, :],
+                (self.limits_min[i], self.limits_max[i]),
             )
             for i in range(self.count)
         ]

@@ -92,9 +92,18 @@ def _catmull_rom(times: np.ndarray, values: np.ndarray, i: int, t: np.ndarray) -
 
 
 def evaluate(
-    keys: JointKeys, times: np.ndarray, joint_type: str, axis: str, order: str
+    keys: JointKeys,
+    times: np.ndarray,
+    joint_type: str,
+    axis: str,
+    order: str,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
-    """DOF values ``(T, ndof)`` of the curve at *times* (held outside the keyed range)."""
+    """DOF values ``(T, ndof)`` of the curve at *times* (held outside the keyed range).
+
+    With *limits*, the curve never leaves them: cubic overshoot is clamped, and a linear span
+    whose slerp would swing outside the limits is linear in the DOF values instead.
+    """
     times = np.atleast_1d(np.asarray(times, dtype=np.float64))
     n = jt.dof_count(joint_type)
     if len(keys) == 0:
@@ -118,9 +127,11 @@ def evaluate(
             out[sel] = kv[i]
         elif mode == "cubic":
             out[sel] = _catmull_rom(kt, kv, int(i), t)
+            if limits is not None and limits[0].size:
+                out[sel] = np.clip(out[sel], limits[0], limits[1])
         else:
             u = (t - kt[i]) / (kt[i + 1] - kt[i])
-            if usd_reproduces(kv[i], kv[i + 1], joint_type, axis, order):
+            if usd_reproduces(kv[i], kv[i + 1], joint_type, axis, order, limits):
                 out[sel] = linear_span(kv[i], kv[i + 1], u, joint_type, axis, order)
             else:  # baked frame by frame: linear in the DOF values (the long way round)
                 out[sel] = kv[i] + (kv[i + 1] - kv[i]) * u[:, None]
@@ -143,9 +154,10 @@ def linear_span(v0, v1, u, joint_type: str, axis: str, order: str) -> np.ndarray
     return vals
 
 
-def usd_reproduces(v0, v1, joint_type: str, axis: str, order: str) -> bool:
+def usd_reproduces(v0, v1, joint_type: str, axis: str, order: str, limits=None) -> bool:
     """Whether samples at the two keys alone make USD draw the linear span: the rotation
-    between them must be under 180 degrees (slerp takes the short way)."""
+    between them must be under 180 degrees (slerp takes the short way), and (with *limits*)
+    the slerp path must stay within the limits."""
     q0, _ = jt.dof_motion(joint_type, axis, order, np.asarray(v0)[None])
     q1, _ = jt.dof_motion(joint_type, axis, order, np.asarray(v1)[None])
     rel = quat_mul(quat_conj(q0[0]), q1[0])
@@ -156,4 +168,14 @@ def usd_reproduces(v0, v1, joint_type: str, axis: str, order: str) -> bool:
     off_manifold = joint_type == "universal" and all(
         abs(float(v1[k]) - float(v0[k])) > 1e-9 for k in rot
     )
-    return angle < 179.0 and not big_step and not off_manifold
+    if angle >= 179.0 or big_step or off_manifold:
+        return False
+    if (
+        limits is not None
+        and limits[0].size
+        and any(d.rotational for d in jt.dofs_of(joint_type, axis))
+    ):
+        mid = linear_span(v0, v1, np.array([0.25, 0.5, 0.75]), joint_type, axis, order)
+        if np.any(mid < limits[0] - 1e-6) or np.any(mid > limits[1] + 1e-6):
+            return False
+    return True

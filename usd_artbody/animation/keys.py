@@ -57,9 +57,11 @@ def read_keys(joint: Joint) -> JointKeys:
     return JointKeys(ts, vals, ["linear"] * len(ts))
 
 
-def sample_times(keys: JointKeys, joint_type: str, axis: str, order: str) -> np.ndarray:
+def sample_times(
+    keys: JointKeys, joint_type: str, axis: str, order: str, limits=None
+) -> np.ndarray:
     """The times to author: every key, plus every integer frame inside spans USD cannot draw
-    from the two keys alone."""
+    from the two keys alone (or not within the limits)."""
     out = [keys.times]
     kt = keys.times
     # Only spans with frames strictly inside them, or held steps, can need more samples.
@@ -69,7 +71,7 @@ def sample_times(keys: JointKeys, joint_type: str, axis: str, order: str) -> np.
         t0, t1 = kt[i], kt[i + 1]
         mode = keys.interpolation[i]
         if mode == "linear" and usd_reproduces(
-            keys.values[i], keys.values[i + 1], joint_type, axis, order
+            keys.values[i], keys.values[i + 1], joint_type, axis, order, limits
         ):
             continue
         frames = np.arange(math.floor(t0) + 1, math.ceil(t1), dtype=np.float64)
@@ -160,8 +162,9 @@ def write_keys(layer: Sdf.Layer, joint: Joint, keys: JointKeys) -> int:
         if len(keys) == 0:
             write_local(layer, path, rest_q, rest_t)
             return 0
-        ts = sample_times(keys, jtype, axis, order)
-        vals = evaluate(keys, ts, jtype, axis, order)
+        limits = joint.limits
+        ts = sample_times(keys, jtype, axis, order, limits)
+        vals = evaluate(keys, ts, jtype, axis, order, limits)
         q, t = jt.local_from_dofs(jtype, axis, order, rest_t, rest_q, vals)
         # Make sure the op specs exist (and the op order), with the first key as default.
         write_local(layer, path, q[0], t[0])
