@@ -5,7 +5,9 @@
 - a USD stage holding a body (its joints are copied), or a UsdSkel Skeleton;
 - an Inventor model whose hierarchy is a skeleton (the SGI robots: every ``X motion``
   Separator a joint) — :mod:`usd_artbody.readers.inventor_skeleton`;
-- a glTF/GLB skin — :mod:`usd_artbody.readers.gltf`.
+- a glTF/GLB skin — :mod:`usd_artbody.readers.gltf`;
+- a BVH file — :mod:`usd_artbody.animation.bvh_motion`: :func:`body_on_stage` builds the body
+  *with* the file's motion (one key per frame), :func:`skeleton_spec_of` gives the skeleton.
 """
 
 from __future__ import annotations
@@ -52,17 +54,30 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
         from usd_artbody.readers.gltf_skeleton import gltf_skeleton_spec
 
         return gltf_skeleton_spec(p)
+    if ext == ".bvh":
+        from usd_artbody.animation.bvh_motion import body_name_for, bvh_skeleton_spec
+        from usd_artbody.readers.bvh import load_bvh
+
+        return bvh_skeleton_spec(load_bvh(p), body_name_for(p))
     raise InputError(f"unknown skeleton format {ext!r}", ref)
 
 
-def body_on_stage(stage: Usd.Stage, ref: str) -> Body:
-    """Put the skeleton *ref* names on *stage* (its edit layer) and return the body."""
+def body_on_stage(stage: Usd.Stage, ref: str, name: str | None = None) -> Body:
+    """Put the skeleton *ref* names on *stage* (its edit layer) and return the body.
+
+    A BVH file brings its motion too (and sets the stage's frame rate and time range).
+    *name* renames the body prim of a skeleton (not of a copied body stage).
+    """
+    if Path(ref).suffix.lower() == ".bvh" and Path(ref).is_file():
+        from usd_artbody.animation.bvh_motion import body_from_bvh
+
+        return body_from_bvh(stage, ref, name)
     if Path(ref).suffix.lower() in USD_EXT and Path(ref).is_file():
         spec = None
     else:
         spec = skeleton_spec_of(ref)
     if spec is not None:
-        return build_body(stage, spec)
+        return build_body(stage, spec, name)
     from usd_artbody.authoring import has_api, open_stage
     from usd_artbody.schema import BODY_ROOT_API
 

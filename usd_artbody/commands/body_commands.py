@@ -56,7 +56,7 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
             "from_file",
             "path",
             "a skeleton file: artbody-skeleton JSON, a body or UsdSkel "
-            "stage, an Inventor model, a glTF/GLB skin",
+            "stage, an Inventor model, a glTF/GLB skin, a BVH file (with its motion)",
             metavar="SKELETON_FILE",
         ),
         Param("name", "name", "body prim name (default: the skeleton's)"),
@@ -82,7 +82,10 @@ def new_body(ctx, template: str | None, from_file: str | None, name: str | None)
         n = len(body.joints())
     else:
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
-        body = build_body(ctx.stage, spec, name)
+        if from_file and from_file.lower().endswith(".bvh"):  # the body with its motion
+            body = body_on_stage(ctx.stage, from_file, name)
+        else:
+            body = build_body(ctx.stage, spec, name)
         n = len(spec.joints)
     return Result(
         f"created body {body.path} with {n} joints", {"body": str(body.path), "joints": n}

@@ -86,7 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--template", choices=TEMPLATES, help="built-in skeleton (default human20)")
     g.add_argument(
-        "--from", dest="from_file", metavar="SKELETON_FILE", help="an artbody-skeleton JSON file"
+        "--from",
+        dest="from_file",
+        metavar="SKELETON_FILE",
+        help="a skeleton file: artbody-skeleton JSON, a body or UsdSkel stage, an Inventor "
+        "model, a glTF/GLB skin, or a BVH file (the body with its motion)",
     )
     p.add_argument("--name", help="body prim name (default: the skeleton's)")
 
@@ -105,6 +109,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.json")
+
+    p = sub.add_parser(
+        "export-bvh",
+        help="write the body's joints and motion as a BVH file",
+        description="write the body's joints (rest offsets) and its keyed or sampled motion, "
+        "every time code from the stage's start to end, as a BVH file",
+    )
+    p.add_argument("stage", metavar="STAGE")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
 
     p = sub.add_parser(
         "export-skel",
@@ -425,6 +438,19 @@ def cmd_export_skeleton(args) -> int:
     return 0
 
 
+def cmd_export_bvh(args) -> int:
+    from usd_artbody.animation.bvh_motion import bvh_from_body
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.body import Body
+    from usd_artbody.readers.bvh import write_bvh
+
+    stage = open_stage(args.stage)
+    bvh = bvh_from_body(Body.find(stage))
+    out = write_bvh(bvh, args.output)
+    print(f"{out}: {len(bvh.joints)} joints, {bvh.frame_count} frame(s)")
+    return 0
+
+
 def cmd_edit(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.commands import Editor, registry
@@ -444,6 +470,7 @@ _HANDLERS = {
     "fk": cmd_fk,
     "check": cmd_check,
     "export-skeleton": cmd_export_skeleton,
+    "export-bvh": cmd_export_bvh,
     "import": cmd_import,
     "export-skel": cmd_export_skel,
     "render": cmd_render,
