@@ -6,7 +6,8 @@ joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
 - ``demo.usda`` — the 20-joint skeleton calibrated onto it (eq. 3), the bound skin under its
   joints, and a keyed walk cycle;
 - ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
-- ``binding_report.txt`` / ``.json`` — the candidate table after every pass;
+- ``binding_report.txt`` / ``.json`` and ``candidate_table.png`` — the candidate table after
+  every pass;
 - ``demo.png`` and ``walk.gif`` — pictures.
 
 Every step goes through the command registry, as a user of the CLI or usdview would.
@@ -97,9 +98,12 @@ def run_demo(
         geometry=str(files["geometry"]),
         report=str(out / "binding_report.json"),
         report_text=str(out / "binding_report.txt"),
+        report_picture=str(out / "candidate_table.png") if pictures else None,
     )
     step(r.message)
     files["report"] = out / "binding_report.txt"
+    if pictures:
+        files["table"] = out / "candidate_table.png"
     # (4) motion: a walk cycle, keyed
     step("keying a walk cycle (2 cycles, cubic keys every 3 frames)")
     for joint in ("l_shoulder", "r_shoulder"):

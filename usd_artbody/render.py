@@ -248,3 +248,39 @@ def render(
         return out
     finally:
         plt.close(fig)
+
+
+def render_candidate_table(table, out: str | Path, max_rows: int = 60) -> Path:
+    """A picture of the binding's candidate table after each pass: facesets down, skeleton
+    elements across, a filled cell for each '1' (one panel per pass)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    passes = table.history
+    elements = table.elements
+    out = Path(out)
+    cols = len(passes)
+    rows_max = min(max(len(p.rows) for p in passes), max_rows)
+    fig_w = max(6.0, 0.16 * len(elements) * cols + 2.5 * cols)
+    fig_h = max(4.0, 0.14 * rows_max + 2.5)
+    fig, axes = plt.subplots(1, cols, figsize=(fig_w, fig_h), squeeze=False)
+    for ax, p in zip(axes[0], passes, strict=True):
+        data = p.table[:max_rows]
+        ax.imshow(data, cmap="Blues", vmin=0, vmax=1.3, aspect="auto", interpolation="nearest")
+        ax.set_title(f"{p.name}\n{int(p.table.sum())} links", fontsize=8)
+        ax.set_xticks(range(len(elements)))
+        ax.set_xticklabels(elements, rotation=90, fontsize=5)
+        ax.set_yticks(range(len(data)))
+        ax.set_yticklabels(p.rows[:max_rows], fontsize=5)
+        ax.set_xticks(np.arange(-0.5, len(elements), 1), minor=True)
+        ax.set_yticks(np.arange(-0.5, len(data), 1), minor=True)
+        ax.grid(which="minor", color="#dddddd", linewidth=0.3)
+        ax.tick_params(which="minor", length=0)
+    fig.suptitle("Candidate table after each pass (facesets x skeleton elements)", fontsize=10)
+    fig.tight_layout()
+    with atomic_output(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)
+    return out

@@ -46,10 +46,26 @@ _PARAMS = [
     Param("keep_primitives", "bool", "keep whole Inventor primitives as implicit USD prims"),
     Param("report", "path", "write the binding report as JSON here", metavar="REPORT.json"),
     Param("report_text", "path", "write the binding report as text here", metavar="REPORT.txt"),
+    Param(
+        "report_picture",
+        "path",
+        "draw the candidate table after each pass to this PNG",
+        metavar="TABLE.png",
+    ),
 ]
 
 
-def _run(ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text_path):
+def _run(
+    ctx,
+    geometry,
+    mode,
+    calibrate,
+    no_calibrate,
+    thickness,
+    report,
+    report_text_path,
+    report_picture=None,
+):
     options = BindOptions(
         mode=mode or "general",
         calibration="none" if no_calibrate else (calibrate or "axis"),
@@ -68,6 +84,10 @@ def _run(ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report
         if path:
             with atomic_output(path) as tmp:
                 Path(tmp).write_text(text(), encoding="utf-8")
+    if report_picture:
+        from usd_artbody.render import render_candidate_table
+
+        render_candidate_table(result.table, report_picture)
     return body, result, options
 
 
@@ -107,10 +127,27 @@ def _summary(result, geometry) -> str:
     group="Binding",
 )
 def bind(
-    ctx, geometry, mode, calibrate, no_calibrate, thickness, keep_primitives, report, report_text
+    ctx,
+    geometry,
+    mode,
+    calibrate,
+    no_calibrate,
+    thickness,
+    keep_primitives,
+    report,
+    report_text,
+    report_picture,
 ) -> Result:
     body, result, _ = _run(
-        ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text
+        ctx,
+        geometry,
+        mode,
+        calibrate,
+        no_calibrate,
+        thickness,
+        report,
+        report_text,
+        report_picture,
     )
     ctx.touch(body.path, deep=True)
     paths = write_binding(ctx.stage, body, result, keep_primitives=bool(keep_primitives))
@@ -134,9 +171,17 @@ def bind(
     group="Binding",
 )
 def bind_report(
-    ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text
+    ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text, report_picture
 ) -> Result:
     _, result, options = _run(
-        ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text
+        ctx,
+        geometry,
+        mode,
+        calibrate,
+        no_calibrate,
+        thickness,
+        report,
+        report_text,
+        report_picture,
     )
     return Result(render_report(result, options), {"cases": result.case_counts()})
