@@ -32,3 +32,32 @@ def test_robotcop_example(tmp_path: Path, capsys) -> None:
     assert validate(stage) == []
     assert stage.GetEndTimeCode() == 24
     assert (tmp_path / "robotcop.png").stat().st_size > 10_000
+
+
+def test_cesiumman_example(tmp_path: Path, capsys) -> None:
+    _run(REPO / "examples" / "cesiumman" / "rebind.py", str(tmp_path))
+    out = capsys.readouterr().out
+    assert "4672 faces: face accuracy 92.0%" in out
+    assert validate(Usd.Stage.Open(str(tmp_path / "cesiumman.usda"))) == []
+
+
+def test_legodog_example(tmp_path: Path, capsys) -> None:
+    if not Path("/usr/share/inventor/data/models/toys/legoDog.iv").is_file():
+        pytest.fail("inventor-data is not installed")
+    _run(REPO / "examples" / "legodog" / "legodog.py", str(tmp_path))
+    assert "bound 86 facesets" in capsys.readouterr().out
+    stage = Usd.Stage.Open(str(tmp_path / "legodog.usda"))
+    assert validate(stage) == []
+    assert stage.GetEndTimeCode() == 16
+
+
+def test_bvh_example(tmp_path: Path, capsys) -> None:
+    _run(REPO / "examples" / "bvh" / "apply_bvh.py", str(tmp_path))
+    out = capsys.readouterr().out
+    assert "mapped 17 joints" in out
+    stage = Usd.Stage.Open(str(tmp_path / "human_with_clip.usda"))
+    assert validate(stage) == []
+    from usd_artbody.readers.bvh import load_bvh
+
+    exported = load_bvh(tmp_path / "human20.bvh")
+    assert len(exported.joints) == 20
