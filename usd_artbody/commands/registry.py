@@ -122,6 +122,7 @@ def _load() -> None:
         binding_commands,
         body_commands,
         geometry_commands,
+        ik_commands,
         motion_commands,
     )
 
