@@ -29,7 +29,7 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
     stage = Usd.Stage.Open(str(out / "demo.usda"))
     assert validate(stage) == []
     assert validate(Usd.Stage.Open(str(out / "demo.usdz"))) == []
-    assert stage.GetEndTimeCode() == 48 and stage.GetTimeCodesPerSecond() == 24
+    assert stage.GetEndTimeCode() == 72 and stage.GetTimeCodesPerSecond() == 24
     report = json.loads((out / "binding_report.json").read_text())
     assert report["calibration"]["mode"] == "axis"
     assert sum(report["cases"].values()) == 18
@@ -40,3 +40,6 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
     z1 = np.array(UsdGeom.XformCache(24).GetLocalToWorldTransform(pelvis))[3, :3]
     assert 60 < z1[2] - z0[2] < 80
     assert "done" in r.out
+    # The IK reach: at frame 60 the right hand's link end is on its target.
+    line = next(ln for ln in r.out.splitlines() if "ik r_wrist" in ln)
+    assert ": reached;" in line

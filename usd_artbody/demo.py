@@ -4,7 +4,7 @@ joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
 - ``mannequin.usda`` — the built-in human geometry (separate parts, in centimetres, as a
   general modeller would make it; :func:`usd_artbody.sample_data.procedural_human`);
 - ``demo.usda`` — the 20-joint skeleton calibrated onto it (eq. 3), the bound skin under its
-  joints, and a keyed walk cycle;
+  joints, a keyed walk cycle and an IK reach;
 - ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
 - ``binding_report.txt`` / ``.json`` and ``candidate_table.png`` — the candidate table after
   every pass;
@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 import time
+
+import numpy as np
 from collections.abc import Callable
 from pathlib import Path
 
@@ -112,7 +114,37 @@ def run_demo(
     for joint, ks in walk_keys(unit=unit).items():
         for t, values in ks:
             ed.run("key", joint=joint, values=values, time=t, interpolation="cubic")
-    ed.run("time-range", start=0, end=2 * CYCLE, fps=FPS)
+    # (5) and an IK reach: after the walk the right hand reaches for a point ahead, keyed.
+    step("solving an IK reach for the right hand (keyed at frames 60 and 72)")
+    from usd_artbody.body import Body
+    from usd_artbody.rig import Rig
+
+    from usd_artbody.rig import read_local
+
+    rig = Rig.from_body(Body.find(stage), 2 * CYCLE)
+    q, t = read_local(ed.body, rig, 2 * CYCLE)
+    world = rig.world_matrices(q, t)
+    shoulder = world[rig.names.index("r_shoulder")][:3, 3]
+    target = shoulder + np.array([-0.1, 0.05, 0.45]) * unit
+    ed.run("key", joint="r_elbow", time=2 * CYCLE)  # the reach starts from the walk's end
+    r_ik = ed.run(
+        "ik",
+        effector="r_wrist",
+        target=target.tolist(),
+        root="r_clavicle",
+        time=2 * CYCLE + 12,
+        key=True,
+    )
+    ed.run(
+        "ik",
+        effector="r_wrist",
+        target=target.tolist(),
+        root="r_clavicle",
+        time=2 * CYCLE + 24,
+        key=True,
+    )
+    step(r_ik.message)
+    ed.run("time-range", start=0, end=2 * CYCLE + 24, fps=FPS)
     files["stage"] = save_layer(layer, out / "demo.usda")
     step(f"wrote {files['stage']}")
     from usd_artbody.usdskel import export_usdskel
