@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import math
 import time
-
-import numpy as np
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.authoring import save_layer
@@ -117,9 +116,7 @@ def run_demo(
     # (5) and an IK reach: after the walk the right hand reaches for a point ahead, keyed.
     step("solving an IK reach for the right hand (keyed at frames 60 and 72)")
     from usd_artbody.body import Body
-    from usd_artbody.rig import Rig
-
-    from usd_artbody.rig import read_local
+    from usd_artbody.rig import Rig, read_local
 
     rig = Rig.from_body(Body.find(stage), 2 * CYCLE)
     q, t = read_local(ed.body, rig, 2 * CYCLE)
