@@ -61,3 +61,21 @@ def test_bvh_example(tmp_path: Path, capsys) -> None:
 
     exported = load_bvh(tmp_path / "human20.bvh")
     assert len(exported.joints) == 20
+
+
+def test_cubeman_example(tmp_path: Path, capsys) -> None:
+    if not Path("/usr/share/inventor/data/models/robots/cubeMan.iv").is_file():
+        pytest.fail("inventor-data is not installed")
+    _run(REPO / "examples" / "cubeman" / "cubeman.py", str(tmp_path))
+    out = capsys.readouterr().out
+    assert "bound 19 facesets" in out and "ik lt_hand" in out
+    stage = Usd.Stage.Open(str(tmp_path / "cubeman.usda"))
+    assert validate(stage) == []
+    import json
+
+    from tests.conftest import run_cli
+
+    rows = json.loads(run_cli("fk", tmp_path / "cubeman.usda", "--json").out)
+    hand = next(r for r in rows if r["name"] == "lt_hand")
+    assert ": reached;" in out
+    assert max(abs(a - b) for a, b in zip(hand["end"], [0.15, 0.95, 0.25], strict=True)) < 1e-4
