@@ -1,0 +1,158 @@
+"""Guarantees a pipeline relies on: atomic writes, untouched inputs, deterministic output,
+and only the project's own errors escaping from mutated real inputs."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from pxr import Sdf
+
+from tests.conftest import run_cli
+from usd_artbody.authoring import save_layer
+from usd_artbody.errors import ArtBodyError
+
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_a_failed_write_leaves_the_previous_file_intact(tmp_path: Path, monkeypatch) -> None:
+    target = tmp_path / "out.usda"
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    Sdf.CreatePrimInLayer(layer, "/A").specifier = Sdf.SpecifierDef
+    save_layer(layer, target)
+    before = target.read_bytes()
+    Sdf.CreatePrimInLayer(layer, "/B").specifier = Sdf.SpecifierDef
+    real_export = Sdf.Layer.Export
+
+    def half_then_fail(self, path, *args, **kwargs):
+        Path(path).write_text("#usda 1.0\n(half a file")  # a crash mid-write
+        raise OSError("disk full")
+
+    monkeypatch.setattr(Sdf.Layer, "Export", half_then_fail)
+    with pytest.raises(OSError):
+        save_layer(layer, target)
+    monkeypatch.setattr(Sdf.Layer, "Export", real_export)
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.usda"]  # no temporary left
+
+
+def test_commands_never_modify_their_inputs(human_stage: Path, tmp_path: Path) -> None:
+    geo = Path("/usr/share/inventor/data/models/robots/cubeMan.iv")
+    if not geo.is_file():
+        pytest.fail("inventor-data is not installed")
+    skel = tmp_path / "skel.json"
+    assert run_cli("export-skeleton", human_stage, "-o", skel).code == 0
+    inputs = [
+        human_stage,
+        geo,
+        skel,
+        DATA / "gltf" / "CesiumMan.glb",
+        DATA / "usdskel" / "lbs.usda",
+    ]
+    before = {p: _digest(p) for p in inputs}
+    runs = [
+        ("pose", human_stage, "l_knee", "40", "-o", tmp_path / "a.usda"),
+        ("import", geo, "-o", tmp_path / "b.usda"),
+        ("bind", geo, "--skeleton", skel, "-o", tmp_path / "c.usda"),
+        ("new", tmp_path / "d.usda", "--from", DATA / "gltf" / "CesiumMan.glb"),
+        ("new", tmp_path / "e.usda", "--from", DATA / "usdskel" / "lbs.usda"),
+        ("export-skel", human_stage, "-o", tmp_path / "f.usda"),
+        ("check", human_stage),
+        ("info", human_stage, "--json"),
+    ]
+    for args in runs:
+        r = run_cli(*args)
+        assert r.code == 0, (args, r)
+    assert {p: _digest(p) for p in inputs} == before
+
+
+def test_same_inputs_give_byte_identical_usda(tmp_path: Path) -> None:
+    src = DATA / "gltf" / "CesiumMan.glb"
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        out.mkdir()
+        assert (
+            run_cli(
+                "bind", src, "--skeleton", src, "-o", out / "bound.usda", "--report", out / "r.json"
+            ).code
+            == 0
+        )
+        assert run_cli("export-skel", out / "bound.usda", "-o", out / "skel.usda").code == 0
+        assert run_cli("new", out / "h.usda", "--template", "quadruped").code == 0
+        outs.append(out)
+    for name in ("bound.usda", "skel.usda", "h.usda", "r.json"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+
+
+def _mutate(data: bytes, draw) -> bytes:
+    kind = draw(st.sampled_from(["flip", "cut", "dup", "insert"]))
+    if not data:
+        return data
+    i = draw(st.integers(0, len(data) - 1))
+    if kind == "flip":
+        return data[:i] + bytes([data[i] ^ draw(st.integers(1, 255))]) + data[i + 1 :]
+    if kind == "cut":
+        return data[:i]
+    if kind == "dup":
+        j = draw(st.integers(i, min(len(data), i + 64)))
+        return data[:j] + data[i:j] + data[j:]
+    return data[:i] + draw(st.binary(min_size=1, max_size=8)) + data[i:]
+
+
+_FUZZ = settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+
+
+@_FUZZ
+@given(data=st.data())
+def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
+    from usd_artbody.readers.bvh import load_bvh
+
+    src = (DATA / "bvh" / "fairmotion_sinusoidal.bvh").read_bytes()
+    path = tmp_path / "m.bvh"
+    path.write_bytes(_mutate(src, data.draw))
+    try:
+        load_bvh(path)
+    except ArtBodyError:
+        pass
+
+
+@_FUZZ
+@given(data=st.data())
+def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
+    from usd_artbody.readers.gltf import load_gltf_skin
+
+    src = (DATA / "gltf" / "SimpleSkin.gltf").read_bytes()
+    path = tmp_path / "m.gltf"
+    path.write_bytes(_mutate(src, data.draw))
+    try:
+        load_gltf_skin(path)
+    except ArtBodyError:
+        pass
+
+
+@_FUZZ
+@given(data=st.data())
+def test_mutated_skeleton_files_give_only_our_errors(data, tmp_path: Path) -> None:
+    from usd_artbody.skeleton_spec import load_skeleton_file
+
+    src = (
+        Path(__file__).resolve().parents[1] / "usd_artbody" / "templates" / "human20.json"
+    ).read_bytes()
+    path = tmp_path / "m.json"
+    path.write_bytes(_mutate(src, data.draw))
+    try:
+        spec = load_skeleton_file(path)
+        json.dumps(spec.to_json())
+    except ArtBodyError:
+        pass
