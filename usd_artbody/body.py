@@ -151,6 +151,19 @@ class Joint:
             self.limits,
         )
 
+    def checked_values(self, values, limit_mode: str = "clamp") -> np.ndarray:
+        """DOF values checked for count and brought within the limits (``"clamp"``) or
+        refused outside them (``"raise"``)."""
+        names = tuple(d.name for d in self.dofs)
+        v = np.asarray(values, dtype=np.float64).reshape(-1)
+        if v.size != len(names):
+            raise CommandError(
+                f"joint {self.name} (#{self.id}) is {self.joint_type}: it takes {len(names)} "
+                f"value(s) ({' '.join(names) or 'none'}), got {v.size}"
+            )
+        lo, hi = self.limits
+        return jt.apply_limits(v, lo, hi, limit_mode, f"joint {self.name} (#{self.id})", names)
+
     def set_dof_values(
         self,
         values: Sequence[float] | np.ndarray,
@@ -163,15 +176,7 @@ class Joint:
         ``limit_mode="clamp"`` clamps into the limits, ``"raise"`` raises
         :class:`~usd_artbody.errors.LimitError`; limits are never exceeded.
         """
-        lo, hi = self.limits
-        names = tuple(d.name for d in self.dofs)
-        v = np.asarray(values, dtype=np.float64).reshape(-1)
-        if v.size != len(names):
-            raise CommandError(
-                f"joint {self.name} (#{self.id}) is {self.joint_type}: it takes {len(names)} "
-                f"value(s) ({' '.join(names) or 'none'}), got {v.size}"
-            )
-        v = jt.apply_limits(v, lo, hi, limit_mode, f"joint {self.name} (#{self.id})", names)
+        v = self.checked_values(values, limit_mode)
         q, t = jt.local_from_dofs(
             self.joint_type,
             self.axis,

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from pxr import Sdf
 
-from usd_artbody import joint_types as jt
 from usd_artbody.animation.interpolation import INTERPOLATIONS, evaluate
 from usd_artbody.animation.keys import extend_time_range, read_keys, write_keys
 from usd_artbody.commands.registry import Param, Result, command
@@ -32,15 +31,7 @@ def key_joint(ctx, j, time: float, values, interpolation: str, strict: bool) -> 
             if len(keys)
             else j.dof_values(time)
         )
-    lo, hi = j.limits
-    names = tuple(d.name for d in j.dofs)
-    v = np.asarray(values, dtype=np.float64).reshape(-1)
-    if v.size != len(names):
-        raise CommandError(
-            f"joint {j.name} (#{j.id}) is {j.joint_type}: it takes {len(names)} value(s) "
-            f"({' '.join(names) or 'none'}), got {v.size}"
-        )
-    v = jt.apply_limits(v, lo, hi, "raise" if strict else "clamp", f"joint {j.name}", names)
+    v = j.checked_values(values, "raise" if strict else "clamp")
     ctx.touch(j.path)
     ctx.touch(Sdf.Path.absoluteRootPath)
     keys = keys.with_key(float(time), v, interpolation or "linear")
