@@ -6,13 +6,18 @@ result to ``-o OUT`` or back with ``--in-place``. Outputs are written to a tempo
 the target and renamed, so a failed run leaves no file behind and never a half-written one.
 Errors print one line naming the file and the joint, and exit non-zero (``--verbose`` shows
 the traceback).
+
+Every subcommand that writes an edited stage also writes its undo journal beside it
+(``OUT.artbody-journal/``, see :mod:`usd_artbody.commands.journal_store`), so ``artbody undo
+STAGE`` and ``artbody redo STAGE`` work across invocations, and takes ``--record SCRIPT`` to
+append the script line that reproduces the edit (``artbody run`` replays such scripts; see
+:mod:`usd_artbody.frontends.script`). ``artbody shell STAGE`` is the interactive form.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -47,6 +52,21 @@ def _add_output(p: argparse.ArgumentParser) -> None:
     g.add_argument("-o", "--output", metavar="OUT", help="write the edited stage here")
     g.add_argument("--in-place", action="store_true", help="overwrite STAGE (keeps STAGE.bak)")
     p.add_argument("--no-backup", action="store_true", help="with --in-place: keep no .bak copy")
+    _add_journal_options(p)
+
+
+def _add_journal_options(p: argparse.ArgumentParser, journal: bool = True) -> None:
+    p.add_argument(
+        "--record",
+        metavar="SCRIPT",
+        help="append the script line that reproduces this edit to SCRIPT (see 'artbody run')",
+    )
+    if journal:
+        p.add_argument(
+            "--no-journal",
+            action="store_true",
+            help="write no undo journal beside the output (and remove a stale one)",
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -93,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
         "model, a glTF/GLB skin, or a BVH file (the body with its motion)",
     )
     p.add_argument("--name", help="body prim name (default: the skeleton's)")
+    _add_journal_options(p)
 
     for name in ("info", "fk"):
         p = sub.add_parser(name, help=_QUERY_HELP[name], description=_QUERY_HELP[name])
@@ -166,6 +187,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     registry.add_arguments(p, imp)
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
+    _add_journal_options(p)
 
     b = registry.get("bind")
     p = sub.add_parser(
@@ -191,18 +213,111 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("stage", metavar="STAGE", help="the stage to edit")
         registry.add_arguments(p, cmd)
         _add_output(p)
+
+    _add_frontends(sub)
     return parser
 
 
-def _write(stage, args) -> Path:
-    from usd_artbody.authoring import save_layer
+def _add_frontends(sub) -> None:
+    p = sub.add_parser(
+        "run",
+        help="run an edit script (one command per line) on a stage",
+        description="Run an edit script on STAGE: one command per line in the syntax of the "
+        "editing subcommands without STAGE and the output options (e.g. 'rename #2 spine2', "
+        "'pose #3 15 0 0 --time 4'), shell quoting, '#' comments ('#5' is joint 5), 'undo' "
+        "and 'redo' (which reach back into STAGE's journal). The script runs as one edit: "
+        "the first failing line stops it, names the line, and nothing is written.",
+    )
+    p.add_argument("stage", metavar="STAGE", help="the stage to edit")
+    p.add_argument("script", metavar="SCRIPT", help="the script file ('-': standard input)")
+    _add_output(p)
 
-    src = Path(args.stage)
+    for verb, what in (("undo", "the last edit"), ("redo", "the last undone edit")):
+        p = sub.add_parser(
+            verb,
+            help=f"{verb} {what} made to a stage by an earlier artbody run",
+            description=f"{verb.capitalize()} {what} of STAGE, from the undo journal its "
+            "editing commands keep beside it (STAGE.artbody-journal/). Writes STAGE in place "
+            "(the journal is the backup) unless -o OUT is given. Refuses when STAGE changed "
+            "since the journal was written.",
+        )
+        p.add_argument("stage", metavar="STAGE", help="the stage")
+        p.add_argument(
+            "-n", "--steps", type=int, default=1, metavar="N", help=f"{verb} N edits (default 1)"
+        )
+        p.add_argument("-o", "--output", metavar="OUT", help="write the result here instead")
+        p.add_argument(
+            "--list", action="store_true", help="only list the journal (done and undone edits)"
+        )
+        _add_journal_options(p, journal=False)
+
+    p = sub.add_parser(
+        "shell",
+        help="an interactive shell over the editing commands (completion, undo, save)",
+        description="An interactive shell on STAGE: the editing commands without STAGE and "
+        "output options, 'help [CMD]', 'info', 'time [T|default]' (the current time, used by "
+        "commands with a --time option), 'undo [N]', 'redo [N]', 'history', 'save [PATH]', "
+        "'quit'. Tab completes command and joint names. A STAGE that does not exist yet is "
+        "created by the first 'save'. Reads commands from standard input when it is not a "
+        "terminal.",
+    )
+    p.add_argument("stage", metavar="STAGE", help="the stage to edit")
+    p.add_argument(
+        "--no-journal", action="store_true", help="neither read nor write the undo journal"
+    )
+
+    p = sub.add_parser(
+        "usdview-plugin-path",
+        help="print the folder to put on PXR_PLUGINPATH_NAME for usdview's ArtBody menu",
+        description="Print the folders to put on PXR_PLUGINPATH_NAME (the usdview plugin and "
+        "the schema plugin, joined by the path separator) so that usdview shows the ArtBody "
+        "menu: export PXR_PLUGINPATH_NAME=$(artbody usdview-plugin-path); usdview STAGE. "
+        "usdview's Python must also import usd_artbody: when it is not this Python, put the "
+        "folder printed by --pythonpath on its PYTHONPATH.",
+    )
+    g = p.add_mutually_exclusive_group()
+    g.add_argument(
+        "--pythonpath",
+        action="store_true",
+        help="print the folder above the usd_artbody package instead (for PYTHONPATH)",
+    )
+    g.add_argument("--env", action="store_true", help="print both as sh 'export' lines, for eval")
+
+
+def _check_record(args) -> None:
+    """Refuse a --record SCRIPT whose folder does not exist, before editing anything."""
+    from usd_artbody.errors import InputError
+
+    record = getattr(args, "record", None)
+    if record and not Path(record).resolve().parent.is_dir():
+        raise InputError("the folder of the --record script does not exist", record)
+
+
+def _record(args, lines: list[str]) -> None:
+    from usd_artbody.frontends.script import append_record
+
+    if getattr(args, "record", None):
+        append_record(args.record, lines)
+
+
+def _warn(args, session) -> None:
+    for w in session.warnings:
+        print(f"artbody {args.command}: warning: {w}", file=sys.stderr)
+
+
+def _open_session(args):
+    from usd_artbody.commands.journal_store import EditSession
+
+    session = EditSession.open(args.stage, journal=not args.no_journal)
+    _warn(args, session)
+    return session
+
+
+def _save(session, args) -> Path:
+    """Write the edited stage to -o OUT or back to STAGE (--in-place, with STAGE.bak)."""
     if args.in_place:
-        if not args.no_backup:
-            shutil.copy2(src, src.with_name(src.name + ".bak"))
-        return save_layer(stage.GetRootLayer(), src)
-    return save_layer(stage.GetRootLayer(), args.output)
+        return session.save(Path(args.stage), backup=not args.no_backup)
+    return session.save(args.output)
 
 
 def _dof_records(joint, time) -> list[dict[str, Any]]:
@@ -221,17 +336,9 @@ def _dof_records(joint, time) -> list[dict[str, Any]]:
     return out
 
 
-def cmd_info(args) -> int:
-    from pxr import UsdGeom
-
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.body import Body
-
-    stage = open_stage(args.stage)
-    body = Body.find(stage)
-    joints = body.joints()
+def _joint_records(body, time) -> list[dict[str, Any]]:
     records = []
-    for j in joints:
+    for j in body.joints():
         p = j.parent
         records.append(
             {
@@ -242,25 +349,26 @@ def cmd_info(args) -> int:
                 "type": j.joint_type,
                 "axis": j.axis,
                 "linkLength": j.link_length,
-                "dofs": _dof_records(j, args.time),
+                "dofs": _dof_records(j, time),
             }
         )
-    if args.json:
-        info = {
-            "stage": args.stage,
-            "body": str(body.path),
-            "upAxis": str(UsdGeom.GetStageUpAxis(stage)),
-            "metersPerUnit": UsdGeom.GetStageMetersPerUnit(stage),
-            "time": args.time,
-            "joints": records,
-        }
-        print(json.dumps(info, indent=2))
-        return 0
+    return records
+
+
+def info_lines(stage, time: float | None = None) -> list[str]:
+    """The joint tree of the stage's body as ``artbody info`` prints it."""
+    from pxr import UsdGeom
+
+    from usd_artbody.body import Body
+
+    body = Body.find(stage)
+    joints = body.joints()
+    records = _joint_records(body, time)
     depth = {str(body.path): -1}
-    print(
+    lines = [
         f"{body.path}  body, {len(joints)} joints, upAxis {UsdGeom.GetStageUpAxis(stage)}, "
         f"{UsdGeom.GetStageMetersPerUnit(stage):g} m/unit"
-    )
+    ]
     for j, r in zip(joints, records, strict=True):
         d = depth[str(j.path.GetParentPath())] + 1
         depth[str(j.path)] = d
@@ -275,7 +383,31 @@ def cmd_info(args) -> int:
             else ""
         )
         label = f"{'  ' * d}#{j.id} {j.name}"
-        print(f"{label:<28} {j.joint_type}{axis:<3} link {j.link_length:<7.4g} {dofs}")
+        lines.append(f"{label:<28} {j.joint_type}{axis:<3} link {j.link_length:<7.4g} {dofs}")
+    return lines
+
+
+def cmd_info(args) -> int:
+    from pxr import UsdGeom
+
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.body import Body
+
+    stage = open_stage(args.stage)
+    if args.json:
+        body = Body.find(stage)
+        info = {
+            "stage": args.stage,
+            "body": str(body.path),
+            "upAxis": str(UsdGeom.GetStageUpAxis(stage)),
+            "metersPerUnit": UsdGeom.GetStageMetersPerUnit(stage),
+            "time": args.time,
+            "joints": _joint_records(body, args.time),
+        }
+        print(json.dumps(info, indent=2))
+        return 0
+    for line in info_lines(stage, args.time):
+        print(line)
     return 0
 
 
@@ -326,32 +458,33 @@ def cmd_check(args) -> int:
 
 
 def cmd_new(args) -> int:
-    from pxr import Sdf, Usd
+    from usd_artbody.commands.journal_store import EditSession
+    from usd_artbody.frontends.script import format_command
 
-    from usd_artbody.authoring import save_layer
-    from usd_artbody.commands import Editor
-
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    stage = Usd.Stage.Open(layer)
-    result = Editor(stage).run(
-        "new-body", template=args.template, from_file=args.from_file, name=args.name
-    )
-    out = save_layer(layer, args.output)
+    _check_record(args)
+    session = EditSession.new(journal=not args.no_journal)
+    params = {"template": args.template, "from_file": args.from_file, "name": args.name}
+    line = format_command("new-body", params)
+    result = session.run("new-body", params, line)
+    out = session.save(args.output)
+    _record(args, [line])
     print(f"{out}: {result.message}")
     return 0
 
 
 def cmd_import(args) -> int:
-    from pxr import Sdf, Usd
+    from usd_artbody.commands import registry
+    from usd_artbody.commands.journal_store import EditSession
+    from usd_artbody.frontends.script import format_command
 
-    from usd_artbody.authoring import save_layer
-    from usd_artbody.commands import Editor, registry
-
+    _check_record(args)
     cmd = registry.get("import")
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    stage = Usd.Stage.Open(layer)
-    result = Editor(stage).run("import", **{p.name: getattr(args, p.name) for p in cmd.params})
-    out = save_layer(layer, args.output)
+    session = EditSession.new(journal=not args.no_journal)
+    params = {p.name: getattr(args, p.name) for p in cmd.params}
+    line = format_command("import", params)
+    result = session.run("import", params, line)
+    out = session.save(args.output)
+    _record(args, [line])
     print(f"{out}: {result.message}")
     return 0
 
@@ -361,12 +494,14 @@ def cmd_bind(args) -> int:
 
     from usd_artbody.authoring import save_layer
     from usd_artbody.commands import Editor, registry
+    from usd_artbody.commands.journal_store import JournalStore
     from usd_artbody.skeleton_sources import body_on_stage
 
     cmd = registry.get("bind")
     layer = Sdf.Layer.CreateAnonymous(".usda")
     stage = Usd.Stage.Open(layer)
     body_on_stage(stage, args.skeleton)
+    JournalStore(args.output).discard()  # a new stage: an old journal there no longer applies
     params = {p.name: getattr(args, p.name) for p in cmd.params}
     same = (
         Path(args.skeleton).is_file()
@@ -452,15 +587,106 @@ def cmd_export_bvh(args) -> int:
 
 
 def cmd_edit(args) -> int:
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.commands import Editor, registry
+    from usd_artbody.commands import registry
+    from usd_artbody.frontends.script import format_command
 
+    _check_record(args)
     cmd = registry.get(args.command)
-    stage = open_stage(args.stage)
+    session = _open_session(args)
     params = {p.name: getattr(args, p.name) for p in cmd.params}
-    result = Editor(stage).run(cmd.name, **params)
-    out = _write(stage, args)
+    line = format_command(cmd.name, params)
+    result = session.run(cmd.name, params, line)
+    out = _save(session, args)
+    _record(args, [line])
     print(f"{out}: {result.message}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    from usd_artbody.errors import InputError
+    from usd_artbody.frontends.script import run_script
+
+    _check_record(args)
+    if args.script == "-":
+        text, source = sys.stdin.read(), "<stdin>"
+    else:
+        try:
+            text = Path(args.script).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) else "not UTF-8 text"
+            raise InputError(f"cannot read the script ({reason})", args.script) from None
+        source = args.script
+    session = _open_session(args)
+    results = run_script(session, text, source)
+    out = _save(session, args)
+    _record(args, [r.line for r in results])
+    for r in results:
+        print(f"{source}:line {r.number}: {r.message}")
+    print(f"{out}: ran {len(results)} line(s) of {source}")
+    return 0
+
+
+def cmd_journal(args) -> int:
+    from usd_artbody.commands.journal_store import EditSession
+    from usd_artbody.errors import CommandError
+    from usd_artbody.frontends.script import ParsedLine, run_parsed
+
+    _check_record(args)
+    session = EditSession.open(args.stage, strict=True)
+    if session.store is None or not session.store.exists():
+        raise CommandError(
+            f"{args.stage}: no undo journal beside it ({Path(args.stage).name}.artbody-journal/"
+            f" is made by artbody's editing commands): nothing to {args.command}"
+        )
+    journal = session.journal
+    if args.list:
+        for k, e in enumerate(journal.undo_stack, 1):
+            print(f"{k:4}  done    {session.line_of(e)}")
+        for k, e in enumerate(reversed(journal.redo_stack), len(journal.undo_stack) + 1):
+            print(f"{k:4}  undone  {session.line_of(e)}")
+        return 0
+    if args.steps < 1:
+        raise CommandError(f"{args.command}: --steps must be >= 1, got {args.steps}")
+    parsed = ParsedLine(args.command, count=args.steps)
+    res = run_parsed(session, parsed)
+    out = session.save(args.output)
+    _record(args, [res.line])
+    left = f"{len(journal.undo_stack)} to undo, {len(journal.redo_stack)} to redo"
+    print(f"{out}: {res.message} ({left})")
+    return 0
+
+
+def cmd_shell(args) -> int:
+    from usd_artbody.frontends.shell import Shell
+
+    shell = Shell(args.stage, journal=not args.no_journal)
+    return shell.run()
+
+
+def plugin_paths() -> tuple[list[Path], Path]:
+    """The folders for ``PXR_PLUGINPATH_NAME`` (usdview plugin, schema plugin) and the one for
+    ``PYTHONPATH`` (the folder above the ``usd_artbody`` package)."""
+    import usd_artbody
+    from usd_artbody import schema
+
+    package = Path(usd_artbody.__file__).resolve().parent
+    usdview = package / "frontends" / "usdview"
+    return [usdview, Path(schema.PLUGIN_DIR).resolve()], package.parent
+
+
+def cmd_usdview_plugin_path(args) -> int:
+    import os
+    import shlex
+
+    plugins, python = plugin_paths()
+    plug = os.pathsep.join(str(p) for p in plugins)
+    if args.pythonpath:
+        print(python)
+    elif args.env:
+        for var, value in (("PXR_PLUGINPATH_NAME", plug), ("PYTHONPATH", str(python))):
+            print(f"export {var}={shlex.quote(value)}${{{var}:+:${var}}}")
+    else:
+        print(plug)
     return 0
 
 
@@ -476,6 +702,11 @@ _HANDLERS = {
     "render": cmd_render,
     "demo": cmd_demo,
     "bind": cmd_bind,
+    "run": cmd_run,
+    "undo": cmd_journal,
+    "redo": cmd_journal,
+    "shell": cmd_shell,
+    "usdview-plugin-path": cmd_usdview_plugin_path,
 }
 
 

@@ -1,0 +1,159 @@
+"""One sequence of edits through the five front ends gives the same root layer, byte for byte.
+
+Python API (``Editor``), CLI (one ``artbody`` run per edit, undo/redo across runs through the
+journal on disk), a script (``artbody run``), the shell (driven through its input stream) and
+usdview (the stand-in host, through the ArtBody menu with a prompt function)."""
+
+from __future__ import annotations
+
+import io
+import shlex
+from pathlib import Path
+
+import pytest
+from pxr import Sdf
+
+from tests import usdview_standin
+from tests.conftest import run_cli
+from usd_artbody.commands import Editor
+
+# The sequence as script lines (the shell and the script read these; the CLI adds the stage).
+LINES = [
+    "new-body --template human20",
+    "add-joint --parent l_wrist --name l_finger --type revolute --axis Y --limits -10:90",
+    "rename #2 spine2",
+    "set l_finger --limits -20:80 --link-length 0.05",
+    "pose #3 15 0 0 --time 4",
+    "key l_finger 30 --time 8",
+    "pose l_elbow -45",
+    "reparent l_finger l_elbow",
+    "delete #12",
+    "undo",
+    "undo",
+    "redo",
+]
+
+
+def _empty_stage(path: Path) -> Path:
+    layer = Sdf.Layer.CreateNew(str(path))
+    layer.Save()
+    return path
+
+
+def _python_api(tmp: Path) -> str:
+    from pxr import Usd
+
+    from usd_artbody.authoring import save_layer
+
+    path = _empty_stage(tmp / "api.usda")
+    ed = Editor(Usd.Stage.Open(str(path)))
+    ed.run("new-body", template="human20")
+    ed.add_joint(parent="l_wrist", name="l_finger", type="revolute", axis="Y", limits=[(-10, 90)])
+    ed.run("rename", joint="#2", new_name="spine2")
+    ed.run("set", joint="l_finger", limits=[(-20, 80)], link_length=0.05)
+    ed.run("pose", joint="#3", values=[15, 0, 0], time=4)
+    ed.run("key", joint="l_finger", values=[30], time=8)
+    ed.run("pose", joint="l_elbow", values=[-45])
+    ed.run("reparent", joint="l_finger", parent="l_elbow")
+    ed.run("delete", joint="#12")
+    ed.undo()
+    ed.undo()
+    ed.redo()
+    save_layer(ed.stage.GetRootLayer(), path)
+    return path.read_text()
+
+
+def _cli(tmp: Path) -> str:
+    path = tmp / "cli.usda"
+    r = run_cli("new", path, "--template", "human20")
+    assert r.code == 0, r
+    for line in LINES[1:]:
+        name, *rest = shlex.split(line)
+        if name in ("undo", "redo"):
+            r = run_cli(name, path)
+        else:
+            r = run_cli(name, path, *rest, "--in-place", "--no-backup")
+        assert r.code == 0, (line, r)
+    return path.read_text()
+
+
+def _script(tmp: Path) -> str:
+    src = _empty_stage(tmp / "script_in.usda")
+    script = tmp / "edits.artbody"
+    script.write_text("# the sequence\n" + "\n".join(LINES) + "\n")
+    out = tmp / "script.usda"
+    r = run_cli("run", src, script, "-o", out)
+    assert r.code == 0, r
+    return out.read_text()
+
+
+def _shell(tmp: Path) -> str:
+    from usd_artbody.frontends.shell import Shell
+
+    path = tmp / "shell.usda"  # does not exist yet: the shell's save creates it
+    stdin = io.StringIO("\n".join([*LINES, "save", "quit"]) + "\n")
+    out, err = io.StringIO(), io.StringIO()
+    assert Shell(path, stdin=stdin, stdout=out, stderr=err).run() == 0, err.getvalue()
+    assert err.getvalue() == ""
+    return path.read_text()
+
+
+def _usdview(tmp: Path, host_cls) -> str:
+    from usd_artbody.frontends.usdview import prompt
+
+    path = _empty_stage(tmp / "usdview.usda")
+    host = host_cls(path)
+
+    def run(item: tuple[str, str], answers: dict, select=(), frame=None) -> None:
+        host.select(*select)
+        host.set_frame(frame)
+        prompt.set_prompt(lambda title, fields: answers)
+        try:
+            host.trigger("ArtBody", *item)
+        finally:
+            prompt.set_prompt(None)
+        assert "error" not in host.api.status[-1], host.api.status[-1]
+
+    run(("Joints", "New Body..."), {"template": "human20"})
+    run(
+        ("Joints", "Add Joint..."),
+        {"name": "l_finger", "type": "revolute", "axis": "Y", "limits": "-10:90"},
+        select=["/Human/pelvis/spine/chest/l_clavicle/l_shoulder/l_elbow/l_wrist"],
+    )
+    run(("Joints", "Rename Joint..."), {"new_name": "spine2"}, select=["/Human/pelvis/spine"])
+    elbow = "/Human/pelvis/spine2/chest/l_clavicle/l_shoulder/l_elbow"
+    finger = elbow + "/l_wrist/l_finger"
+    run(
+        ("Joints", "Set Joint Properties..."),
+        {"limits": [(-20, 80)], "link_length": 0.05},
+        select=[finger],
+    )
+    run(("Pose", "Pose Joint..."), {"values": "15 0 0"}, ["/Human/pelvis/spine2/chest"], 4)
+    run(("Animation", "Set Key..."), {"values": [30]}, select=[finger], frame=8)
+    run(("Pose", "Pose Joint..."), {"values": "-45", "time": ""}, select=[elbow], frame=8)
+    run(("Joints", "Reparent Joint..."), {}, select=[finger, elbow])
+    run(("Joints", "Delete Joint..."), {"joint": "#12"})
+    for item in ("Undo", "Undo", "Redo"):
+        host.trigger("ArtBody", item)
+    host.trigger("ArtBody", "Save")
+    assert host.stage.GetSessionLayer().ExportToString() == "#usda 1.0\n\n"
+    return path.read_text()
+
+
+def test_five_front_ends_give_the_same_root_layer(tmp_path: Path, usdview_host) -> None:
+    texts = {
+        "python": _python_api(tmp_path),
+        "cli": _cli(tmp_path),
+        "script": _script(tmp_path),
+        "shell": _shell(tmp_path),
+        "usdview": _usdview(tmp_path, usdview_host),
+    }
+    reference = texts["python"]
+    assert "l_finger" in reference and "spine2" in reference and "r_wrist" in reference
+    for name, text in texts.items():
+        assert text == reference, f"{name} differs from the Python API"
+
+
+@pytest.fixture(scope="module")
+def usdview_host():
+    return usdview_standin.host()

@@ -1,0 +1,340 @@
+"""The usdview plugin in a stand-in of usdview's plugin host (tests/usdview_standin/).
+
+The plugin is registered from the folders ``artbody usdview-plugin-path`` prints, found through
+``Plug.Registry`` and loaded as usdview does; every ArtBody menu item runs on a real stage on
+disk. usdview's edit target is the session layer: the plugin edits the root layer and saves it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from pxr import Plug, Sdf, Tf, Usd, UsdGeom
+
+from tests import usdview_standin
+from tests.conftest import DATA, REPO, run_cli
+from usd_artbody.body import Body
+from usd_artbody.commands import all_commands
+from usd_artbody.commands.journal_store import journal_folder
+
+HUMAN_MAP = {"Hips": "pelvis", "Chest": "chest", "Head": "head", "LeftUpArm": "l_shoulder"}
+ARM = "/Human/pelvis/spine/chest/l_clavicle/l_shoulder"
+
+
+@pytest.fixture(scope="module")
+def host_cls():
+    return usdview_standin.host()
+
+
+@pytest.fixture
+def answer():
+    """``answer(dict)`` makes the plugin's prompt return that dict; reset after the test."""
+    from usd_artbody.frontends.usdview import prompt
+
+    seen: list[tuple[str, list]] = []
+
+    def set_answers(values: dict | None) -> list[tuple[str, list]]:
+        def fn(title, fields):
+            seen.append((title, fields))
+            return values
+
+        prompt.set_prompt(fn)
+        return seen
+
+    yield set_answers
+    prompt.set_prompt(None)
+
+
+def _empty(path: Path) -> Path:
+    Sdf.Layer.CreateNew(str(path)).Save()
+    return path
+
+
+def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
+    folder = REPO / "usd_artbody" / "frontends" / "usdview"
+    info = json.loads((folder / "plugInfo.json").read_text())
+    (plugin,) = info["Plugins"]
+    assert plugin["Type"] == "python" and plugin["Name"] == "usd_artbody.frontends.usdview"
+    (type_name,) = plugin["Info"]["Types"]
+    assert plugin["Info"]["Types"][type_name]["bases"] == ["pxr.Usdviewq.plugin.PluginContainer"]
+    base = Tf.Type.FindByName("pxr.Usdviewq.plugin.PluginContainer")
+    derived = Plug.Registry.GetAllDerivedTypes(base)
+    assert Tf.Type.FindByName(type_name) in derived
+    plug = Plug.Registry().GetPluginForType(Tf.Type.FindByName(type_name))
+    assert plug.name == "usd_artbody.frontends.usdview" and plug.isPythonModule
+    host = host_cls(_empty(tmp_path / "s.usda"))
+    assert plug.isLoaded
+    cls = Tf.Type.FindByName(type_name).pythonClass
+    assert cls.__name__ == "ArtBodyPluginContainer" and type_name.endswith(cls.__name__)
+    # The menus: ArtBody beside usdview's own, with its submenus, Undo, Redo, Save.
+    assert host.items() == ["File >", "Edit >", "Window >", "ArtBody >"]
+    assert host.items("ArtBody") == [
+        "Joints >",
+        "Pose >",
+        "Animation >",
+        "Binding >",
+        "Export >",
+        "---",
+        "Undo",
+        "Redo",
+        "---",
+        "Save",
+        "Save As...",
+    ]
+    assert host.items("ArtBody", "Export") == ["UsdSkel...", "Skeleton JSON...", "BVH..."]
+    for cmd in all_commands():  # one command plugin per registry command
+        plugin = host.registry.getCommandPlugin(f"ArtBody.{cmd.name}")
+        assert plugin is not None and plugin.description == cmd.help
+    for name in ("undo", "redo", "save", "save-as", "export-skel", "export-skeleton"):
+        assert host.registry.getCommandPlugin(f"ArtBody.{name}") is not None
+
+
+def test_a_second_registration_is_a_duplicate(host_cls, tmp_path: Path) -> None:
+    from pxr.Usdviewq.plugin import DuplicateCommandPlugin, PluginRegistry
+
+    host = host_cls(_empty(tmp_path / "s.usda"))
+    cls = Tf.Type.FindByName("usd_artbody.frontends.usdview.ArtBodyPluginContainer").pythonClass
+    reg = PluginRegistry(host.api)
+    cls().registerPlugins(reg, host.api)
+    with pytest.raises(DuplicateCommandPlugin):
+        cls().registerPlugins(reg, host.api)
+
+
+def _geometry(path: Path) -> Path:
+    from usd_artbody.mesh_authoring import author_facesets
+    from usd_artbody.sample_data import procedural_human
+
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, "Y")
+    fs = procedural_human(around=8, along=4, merge={"l_arm": ["l_upper_arm", "l_forearm"]})
+    author_facesets(stage, Sdf.Path("/Geom"), fs)
+    stage.Save()
+    return path
+
+
+def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) -> None:
+    stage_file = _empty(tmp_path / "edit.usda")
+    host = host_cls(stage_file)
+    api = host.api
+    done: set[tuple[str, ...]] = set()
+    names = tmp_path / "names.json"
+    names.write_text(json.dumps(HUMAN_MAP))
+    geometry = _geometry(tmp_path / "mannequin.usda")
+
+    def run(path: tuple[str, ...], values: dict, select=(), frame=None, expect="") -> str:
+        if select:
+            host.select(*select)
+        host.set_frame(frame)
+        answer(values)
+        host.trigger("ArtBody", *path)
+        done.add(("ArtBody", *path))
+        status = api.status[-1]
+        assert not status.startswith("ArtBody: error") and expect in status, (path, status)
+        return status
+
+    joints = ("Joints",)
+    run((*joints, "New Body..."), {"template": "human20"}, expect="created body /Human")
+    run(
+        (*joints, "Add Joint..."),
+        {"name": "l_finger", "type": "revolute", "axis": "Y", "limits": "-10:90"},
+        select=[f"{ARM}/l_elbow/l_wrist"],
+        expect="added joint #21",
+    )
+    assert [p.GetName() for p in api.selectedPrims] == ["l_finger"]  # the new joint is selected
+    run((*joints, "Rename Joint..."), {"new_name": "finger"}, expect="renamed #21")
+    run((*joints, "Set Joint Properties..."), {"link_length": "0.05"}, expect="link length")
+    run((*joints, "Set Root Transform..."), {"translate": "0 1 0"}, expect="root transform")
+    run(
+        (*joints, "Reparent Joint..."),
+        {},
+        select=[f"{ARM}/l_elbow/l_wrist/finger", f"{ARM}/l_elbow"],
+        expect="moved #21",
+    )
+    run(("Pose", "Pose Joint..."), {"values": -45}, [f"{ARM}/l_elbow"], 4, "at time 4")
+    run(
+        ("Pose", "Solve IK..."),
+        {"target": [0.3, 2.3, 0.3], "root": f"{ARM}"},
+        select=[f"{ARM}/l_elbow/l_wrist"],
+        expect="ik l_wrist",
+    )
+    knee = "/Human/pelvis/l_hip/l_knee"
+    run(("Animation", "Set Key..."), {"values": "40"}, [knee], 8, "keyed #14 l_knee at 8")
+    run(("Animation", "Remove Key..."), {}, [knee], 8, "removed the key")
+    run(("Animation", "Time Range..."), {"start": 0, "end": 48, "fps": 30}, expect="0..48")
+    run(
+        ("Animation", "Apply BVH Motion..."),
+        {"bvh": str(DATA / "bvh" / "bvhio_example.bvh"), "map": str(names)},
+        expect="frame(s)",
+    )
+    run(
+        ("Binding", "Import Geometry..."),
+        {"geometry": str(DATA / "meshes" / "tetra.off")},
+        expect="imported 1 facesets",
+    )
+    report = tmp_path / "report.json"
+    run(
+        ("Binding", "Binding Report..."),
+        {"geometry": str(geometry), "report": str(report)},
+        expect="",
+    )
+    assert json.loads(report.read_text())
+    run(("Binding", "Bind Geometry..."), {"geometry": str(geometry)}, expect="bound ")
+    run(
+        (*joints, "Delete Joint..."),
+        {},
+        select=["/Human/pelvis/spine/chest/r_clavicle/r_shoulder/r_elbow/r_wrist"],
+        expect="deleted",
+    )
+    assert api.selectedPrims == []  # the deleted joint is no longer selected
+    # Nothing reached the session layer or the file yet.
+    assert host.stage.GetSessionLayer().ExportToString() == "#usda 1.0\n\n"
+    assert Sdf.Layer.OpenAsAnonymous(str(stage_file)).ExportToString() == "#usda 1.0\n\n"
+    # Exports of the live stage (unsaved edits included).
+    for item, name in (("UsdSkel...", "skel.usda"), ("Skeleton JSON...", "s.json")):
+        run(("Export", item), {"output": str(tmp_path / name)}, expect="exported")
+    run(("Export", "BVH..."), {"output": str(tmp_path / "m.bvh")}, expect="frame(s)")
+    assert Usd.Stage.Open(str(tmp_path / "skel.usda")).GetPrimAtPath("/Human/Skel")
+    assert len(json.loads((tmp_path / "s.json").read_text())["joints"]) == 20
+    assert (tmp_path / "m.bvh").read_text().startswith("HIERARCHY")
+    # Undo, Redo, Save, Save As.
+    text = host.stage.GetRootLayer().ExportToString()
+    run(("Undo",), {}, expect="undid delete")
+    assert host.stage.GetPrimAtPath("/Human/pelvis/spine/chest/r_clavicle/r_shoulder/r_elbow")
+    run(("Redo",), {}, expect="redid delete")
+    assert host.stage.GetRootLayer().ExportToString() == text
+    run(("Save",), {}, expect=f"saved {stage_file}")
+    assert stage_file.read_text() == text
+    copy = tmp_path / "copy.usda"
+    run(("Save As...",), {"output": str(copy)}, expect=f"saved {copy}")
+    assert copy.read_text() == text and journal_folder(copy).is_dir()
+    # Every item of the ArtBody menu ran.
+    assert {path for path, _ in host.actions("ArtBody")} == done
+    # The saved journal serves the CLI: undo the usdview session's last edit.
+    r = run_cli("undo", stage_file)
+    assert r.code == 0 and "undid delete #" in r.out, r
+
+
+def test_defaults_from_selection_and_frame(host_cls, answer, human_stage: Path) -> None:
+    host = host_cls(human_stage)
+
+    def form(item: tuple[str, str], *select: str, frame=None) -> dict:
+        """The fields the item's prompt gets (the prompt cancels)."""
+        host.select(*select)
+        host.set_frame(frame)
+        seen = answer(None)
+        host.trigger("ArtBody", *item)
+        assert host.api.status[-1].endswith("cancelled")
+        return {f.name: f for f in seen[-1][1]}
+
+    fields = form(("Pose", "Pose Joint..."), f"{ARM}/l_elbow", frame=12)
+    assert fields["joint"].default == "#7" and fields["time"].default == "12"
+    assert fields["values"].default == "" and fields["strict"].default == ""
+    assert fields["joint"].required and fields["joint"].kind == "joint"
+    fields = form(("Joints", "Add Joint..."), f"{ARM}/l_elbow")
+    assert fields["parent"].default == "#7" and fields["type"].default == "ball"
+    assert fields["link_length"].default == "0" and fields["axis"].choices == ("X", "Y", "Z")
+    # Two joints: in selection order (the child, then the new parent, the focus prim).
+    fields = form(("Joints", "Reparent Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
+    assert (fields["joint"].default, fields["parent"].default) == ("#7", "#1")
+    fields = form(("Joints", "Delete Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
+    assert fields["joint"].default == "#1"  # one joint: the focus prim
+    fields = form(("Animation", "Set Key..."), "/Human")  # not a joint, no frame
+    assert fields["joint"].default == "" and fields["time"].default == ""
+    # What the prompt leaves out keeps its default.
+    host.select(f"{ARM}/l_elbow")
+    host.set_frame(3)
+    seen = answer({"values": "-30"})
+    host.trigger("ArtBody", "Pose", "Pose Joint...")
+    assert seen[0][0] == "ArtBody: Pose Joint"
+    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-30 at time 3"
+
+
+def test_cancel_errors_and_no_way_to_ask(host_cls, answer, human_stage: Path) -> None:
+    shutil.rmtree(journal_folder(human_stage))  # no history: undo has nothing
+    host = host_cls(human_stage)
+    root = host.stage.GetRootLayer()
+    text = root.ExportToString()
+    host.select(f"{ARM}/l_elbow")
+    answer(None)
+    host.trigger("ArtBody", "Joints", "Rename Joint...")
+    assert host.api.status[-1] == "ArtBody: rename cancelled"
+    answer({"new_name": "head"})
+    host.trigger("ArtBody", "Joints", "Rename Joint...")
+    status = host.api.status[-1]
+    assert status.startswith("ArtBody: error: ") and "already exists" in status
+    answer({"values": "1 2 3"})
+    host.trigger("ArtBody", "Pose", "Pose Joint...")
+    assert "takes 1 value(s)" in host.api.status[-1]
+    assert root.ExportToString() == text
+    host.trigger("ArtBody", "Undo")
+    assert host.api.status[-1] == "ArtBody: undo: nothing to undo"
+    from usd_artbody.frontends.usdview import prompt
+
+    prompt.set_prompt(None)  # no prompt function and no Qt in the stand-in
+    host.trigger("ArtBody", "Joints", "Delete Joint...")
+    assert "cannot ask for parameters" in host.api.status[-1]
+    assert host.stage.GetPrimAtPath(f"{ARM}/l_elbow")
+
+
+def test_usdview_picks_up_the_cli_journal(host_cls, human_stage: Path) -> None:
+    assert run_cli("rename", human_stage, "l_knee", "knee_l", "--in-place").code == 0
+    host = host_cls(human_stage)
+    host.trigger("ArtBody", "Undo")
+    assert host.api.status[-1] == "ArtBody: undid rename l_knee knee_l"
+    assert host.stage.GetPrimAtPath("/Human/pelvis/l_hip/l_knee")
+    host.trigger("ArtBody", "Save")
+    r = run_cli("redo", human_stage)
+    assert r.code == 0 and "redid rename l_knee knee_l" in r.out, r
+    assert Body.find(Usd.Stage.Open(str(human_stage))).joint("knee_l")
+
+
+def test_import_outside_usdview_is_a_clear_import_error() -> None:
+    code = "import usd_artbody.frontends.usdview\nprint('imported')\n"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    r = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert r.returncode == 1
+    last = r.stderr.strip().splitlines()[-1]
+    assert last.startswith("ImportError: usd_artbody.frontends.usdview is the ArtBody plugin")
+    assert "usd-core ships no usdview" in last
+    # Nothing else in the package imports it: every other module imports here.
+    importer = (
+        "import importlib, pathlib, sys\n"
+        "root = pathlib.Path('usd_artbody')\n"
+        "for f in sorted(root.rglob('*.py')):\n"
+        "    if 'usdview' in f.parts:\n"
+        "        continue\n"
+        "    importlib.import_module('.'.join(f.with_suffix('').parts).replace('.__init__', ''))\n"
+        "assert 'usd_artbody.frontends.usdview' not in sys.modules\n"
+        "print(len(sys.modules))\n"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", importer],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=REPO,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+
+
+def test_usdview_plugin_path() -> None:
+    r = run_cli("usdview-plugin-path")
+    assert r.code == 0
+    folders = r.out.strip().split(os.pathsep)
+    assert [Path(f).name for f in folders] == ["usdview", "schema_plugin"]
+    assert all((Path(f) / "plugInfo.json").is_file() for f in folders)
+    r = run_cli("usdview-plugin-path", "--pythonpath")
+    assert (Path(r.out.strip()) / "usd_artbody" / "__init__.py").is_file()
+    r = run_cli("usdview-plugin-path", "--env")
+    lines = r.out.splitlines()
+    assert lines[0].startswith("export PXR_PLUGINPATH_NAME=") and folders[0] in lines[0]
+    assert lines[1].startswith("export PYTHONPATH=")

@@ -1,0 +1,62 @@
+"""usdview's ArtBody menu: the plugin container usdview loads through ``plugInfo.json``.
+
+Set up (``artbody usdview-plugin-path`` prints the folders)::
+
+    export PXR_PLUGINPATH_NAME=$(artbody usdview-plugin-path)
+    usdview human.usda
+
+usdview finds ``plugInfo.json`` here, imports this module (``usd_artbody`` must be importable by
+usdview's Python: ``artbody usdview-plugin-path --pythonpath`` prints the folder to put on
+``PYTHONPATH`` when usdview runs another Python), instantiates :class:`ArtBodyPluginContainer`,
+calls ``registerPlugins`` (one command plugin per registry command, plus Undo, Redo, Save,
+Save As and the exports) and ``configureView`` (the **ArtBody** menu with the submenus Joints,
+Pose, Animation, Binding, Export, then Undo, Redo, Save, Save As).
+
+**Edit target.** usdview edits its session layer; ArtBody commands edit the stage's **root
+layer** (the asset itself), switching the edit target only while a command runs, so usdview's
+own session-layer edits (visibility, activation) stay out of the asset. Edits are in memory
+until **ArtBody ▸ Save**, which writes the root layer to its file atomically (temporary file,
+then rename) with the undo journal beside it (``FILE.artbody-journal/``): ``artbody undo FILE``
+then undoes usdview's edits, and usdview picks up the journal the CLI left. usdview's own "Save
+Overrides As" still writes only the session layer. After File ▸ Reload, start a new usdview
+session before undoing: the plugin's journal does not follow a reload.
+
+What each command does is :mod:`.actions`; how it asks for parameters is :mod:`.prompt`.
+
+This module only works inside usdview: importing it elsewhere raises ImportError.
+"""
+
+from __future__ import annotations
+
+try:
+    from pxr import Tf
+    from pxr.Usdviewq.plugin import PluginContainer
+except ImportError as _exc:
+    raise ImportError(
+        "usd_artbody.frontends.usdview is the ArtBody plugin for usdview and imports only "
+        f"inside usdview (it needs pxr.Usdviewq: {_exc}); usd-core ships no usdview. Outside "
+        "usdview use the artbody CLI ('artbody shell', 'artbody run') or usd_artbody.commands."
+    ) from None
+
+from usd_artbody.frontends.usdview.actions import ArtBodyPlugin
+
+
+class ArtBodyPluginContainer(PluginContainer):
+    """The container usdview instantiates: one :class:`~.actions.ArtBodyPlugin` per usdview."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.plugin = ArtBodyPlugin()
+
+    def registerPlugins(self, plugRegistry, usdviewApi) -> None:
+        """Register one command plugin per command (names ``ArtBody.<command>``)."""
+        self.plugin.register(plugRegistry)
+
+    def configureView(self, plugRegistry, plugUIBuilder) -> None:
+        """Build the ArtBody menu."""
+        self.plugin.build_menu(plugUIBuilder)
+
+
+Tf.Type.Define(ArtBodyPluginContainer)
+
+__all__ = ["ArtBodyPluginContainer"]
