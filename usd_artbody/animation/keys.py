@@ -12,8 +12,11 @@ numpy) and set with ``Sdf.Layer.SetTimeSample``.
 from __future__ import annotations
 
 import collections
-import functools
+import contextlib
+import gc
+import itertools
 import math
+from collections.abc import Iterator
 
 import numpy as np
 from pxr import Sdf, Usd, Vt
@@ -82,6 +85,20 @@ def sample_times(
     return np.unique(np.concatenate(out))
 
 
+@contextlib.contextmanager
+def _gc_paused() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector while many short-lived value objects are made:
+    they hold no cycles, and the collector's passes over a growing heap would otherwise cost
+    more than making them (measured: 0.36 vs 0.16 us per Gf.Quatf)."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def write_samples(
     layer: Sdf.Layer,
     joint_paths: list[Sdf.Path],
@@ -109,7 +126,7 @@ def write_samples(
         scratch = Sdf.Layer.CreateAnonymous(".usda")
     target = scratch or layer
     tlist = times.tolist()
-    with Sdf.ChangeBlock():
+    with _gc_paused(), Sdf.ChangeBlock():
         for op, j in plan:
             attr = joint_paths[j].AppendProperty(op)
             if scratch is not None:
@@ -121,8 +138,10 @@ def write_samples(
                 )
             else:
                 vals = Vt.Vec3dArray.FromNumpy(np.ascontiguousarray(translate[:, j], np.float64))
-            setter = functools.partial(target.SetTimeSample, attr)
-            collections.deque(map(setter, tlist, list(vals)), maxlen=0)
+            collections.deque(
+                map(target.SetTimeSample, itertools.repeat(attr, len(tlist)), tlist, list(vals)),
+                maxlen=0,
+            )
             if scratch is not None:
                 Sdf.CopySpec(scratch, attr, layer, attr)
     return len(times) * len(plan)
