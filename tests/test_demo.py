@@ -43,3 +43,12 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
     # The IK reach: at frame 60 the right hand's link end is on its target.
     line = next(ln for ln in r.out.splitlines() if "ik r_wrist" in ln)
     assert ": reached;" in line
+    # The reach starts at the walk's end: before it, the chain joints the walk never keys
+    # (clavicle, wrist) are at rest, not held at their reach keys.
+    from usd_artbody.body import Body
+
+    body = Body.find(stage)
+    for name in ("r_clavicle", "r_wrist"):
+        np.testing.assert_allclose(body.joint(name).dof_values(0), 0, atol=1e-6)
+        np.testing.assert_allclose(body.joint(name).dof_values(48), 0, atol=1e-6)
+        assert np.abs(body.joint(name).dof_values(60)).max() > 1  # moved by the reach

@@ -123,7 +123,10 @@ def run_demo(
     world = rig.world_matrices(q, t)
     shoulder = world[rig.names.index("r_shoulder")][:3, 3]
     target = shoulder + np.array([-0.1, 0.05, 0.45]) * unit
-    ed.run("key", joint="r_elbow", time=2 * CYCLE)  # the reach starts from the walk's end
+    # The reach starts from the walk's end: key every joint of the chain there first, or a
+    # joint the walk never keyed (the clavicle, the wrist) would hold its reach key from frame 0.
+    for joint in ("r_clavicle", "r_shoulder", "r_elbow", "r_wrist"):
+        ed.run("key", joint=joint, time=2 * CYCLE)
     r_ik = ed.run(
         "ik",
         effector="r_wrist",
