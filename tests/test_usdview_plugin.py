@@ -255,7 +255,9 @@ def test_defaults_from_selection_and_frame(host_cls, answer, human_stage: Path) 
     assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-30 at time 3"
 
 
-def test_cancel_errors_and_no_way_to_ask(host_cls, answer, human_stage: Path) -> None:
+def test_cancel_errors_and_no_way_to_ask(
+    host_cls, answer, human_stage: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     shutil.rmtree(journal_folder(human_stage))  # no history: undo has nothing
     host = host_cls(human_stage)
     root = host.stage.GetRootLayer()
@@ -276,7 +278,8 @@ def test_cancel_errors_and_no_way_to_ask(host_cls, answer, human_stage: Path) ->
     assert host.api.status[-1] == "ArtBody: undo: nothing to undo"
     from usd_artbody.frontends.usdview import prompt
 
-    prompt.set_prompt(None)  # no prompt function and no Qt in the stand-in
+    prompt.set_prompt(None)  # no prompt function and no Qt (importing pxr.Usdviewq.qt fails)
+    monkeypatch.setitem(sys.modules, "pxr.Usdviewq.qt", None)
     host.trigger("ArtBody", "Joints", "Delete Joint...")
     assert "cannot ask for parameters" in host.api.status[-1]
     assert host.stage.GetPrimAtPath(f"{ARM}/l_elbow")

@@ -2,7 +2,8 @@
 
 :func:`install` puts ``pxr_overlay/`` on ``pxr.__path__`` so ``pxr.Usdviewq``,
 ``pxr.Usdviewq.plugin`` (the plugin contract) and ``pxr.Usdviewq.usdviewApi`` import as in
-usdview, and registers plugin folders with ``Plug.Registry().RegisterPlugins``.
+usdview, and registers plugin folders with ``Plug.Registry().RegisterPlugins``;
+``pxr.Usdviewq.qt`` is usdview's Qt module (PySide6, when installed).
 :class:`UsdviewHost` opens a stage the way usdview does (edit target: the session layer) and
 loads the plugins the way usdview does (``loadPlugins``). Menus are walked by title.
 """
@@ -44,9 +45,13 @@ def install(plugin_paths: list[str | os.PathLike[str]] = ()) -> None:
 
 
 class UsdviewHost:
-    """usdview with a stage open and its plugins loaded (no window, no Qt)."""
+    """usdview with a stage open and its plugins loaded.
 
-    def __init__(self, stage_path: str | os.PathLike[str]) -> None:
+    The menus are stand-ins (plain objects); *qMainWindow*, a real Qt main window, is what
+    ``usdviewApi.qMainWindow`` gives plugins (their dialogs' parent), else the stand-in window.
+    """
+
+    def __init__(self, stage_path: str | os.PathLike[str], qMainWindow: Any = None) -> None:
         from pxr import Usd
         from pxr.Usdviewq.plugin import MainWindow, loadPlugins
         from pxr.Usdviewq.usdviewApi import DataModel, UsdviewApi
@@ -55,7 +60,8 @@ class UsdviewHost:
         self.stage.SetEditTarget(self.stage.GetSessionLayer())  # as usdview does
         self.dataModel = DataModel(self.stage)
         self.mainWindow = MainWindow()
-        self.api = UsdviewApi(self.dataModel, self.mainWindow)
+        window = self.mainWindow if qMainWindow is None else qMainWindow
+        self.api = UsdviewApi(self.dataModel, window)
         self.registry = loadPlugins(self.api, self.mainWindow)
 
     # -- menus ----------------------------------------------------------------------------------

@@ -3,8 +3,10 @@
 :func:`ask` shows one form per command. Where it goes:
 
 1. a function set with :func:`set_prompt` (tests, scripted sessions; it wins when set);
-2. else a Qt dialog, when usdview's Qt is there (``from pxr.Usdviewq.qt import QtWidgets``):
-   a line edit per value, a check box per flag, a combo box per choice;
+2. else a Qt dialog, when usdview's Qt is there (``from pxr.Usdviewq.qt import QtWidgets``,
+   with a ``QApplication`` running): a modal dialog parented to usdview's main window, a line
+   edit per value, a check box per flag, a combo box per choice, each named (``objectName``)
+   after its field, OK and Cancel;
 3. else :class:`~usd_artbody.errors.CommandError` (nothing can ask).
 
 A prompt function is ``fn(title, fields) -> dict | None``: it gets the :class:`Field` s with their
@@ -54,10 +56,16 @@ def set_prompt(fn: PromptFunction | None) -> PromptFunction | None:
 
 
 def qt_widgets():
-    """usdview's ``QtWidgets`` module, or None outside a usdview with Qt."""
+    """usdview's ``QtWidgets`` module, or None outside a usdview with Qt.
+
+    None too when no ``QApplication`` runs (``pxr.Usdviewq`` imported by a script): Qt aborts
+    the whole process when a widget is made without one.
+    """
     try:
         from pxr.Usdviewq.qt import QtWidgets
     except ImportError:
+        return None
+    if QtWidgets.QApplication.instance() is None:
         return None
     return QtWidgets
 
@@ -71,8 +79,9 @@ def ask(title: str, fields: list[Field], parent: Any = None) -> dict[str, Any] |
     qt = qt_widgets()
     if qt is None:
         raise CommandError(
-            "cannot ask for parameters: usdview's Qt (pxr.Usdviewq.qt) is not there and no "
-            "prompt function is set (usd_artbody.frontends.usdview.prompt.set_prompt)"
+            "cannot ask for parameters: usdview's Qt (pxr.Usdviewq.qt, with a QApplication) is "
+            "not there and no prompt function is set "
+            "(usd_artbody.frontends.usdview.prompt.set_prompt)"
         )
     return _qt_dialog(qt, title, fields, parent)
 
@@ -108,6 +117,7 @@ def _qt_dialog(qt, title: str, fields: list[Field], parent: Any) -> dict[str, An
             w.setText(f.default)
             w.setPlaceholderText(f.help)
             readers[f.name] = w.text
+        w.setObjectName(f.name)
         w.setToolTip(f.help)
         form.addRow(f.label + (" *" if f.required else ""), w)
     buttons = qt.QDialogButtonBox(dialog)
