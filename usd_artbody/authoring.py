@@ -116,6 +116,8 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     The temporary file keeps *path*'s extension so USD picks the same file format. On any
     error the temporary file is removed and *path* is left as it was.
     """
+    if "\0" in os.fspath(path):
+        raise InputError(f"{os.fspath(path)!r}: a file name cannot hold a NUL character")
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
@@ -148,25 +150,12 @@ def save_layer(layer: Sdf.Layer, path: str | os.PathLike[str]) -> Path:
     return target
 
 
-def usd_error_text(exc: BaseException) -> str:
-    """The human part of a pxr error ("... at line N in file F : 'what'") on one line."""
-    lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
-    for ln in lines:
-        if " : " in ln:
-            return ln.rsplit(" : ", 1)[1].strip().strip("'")
-    return lines[0] if lines else "unknown error"
+def open_stage(path: str | os.PathLike[str], *, allow_outside: bool = False) -> Usd.Stage:
+    """Open a stage for editing, with a clear error naming the file when it cannot be read.
 
+    Its sublayers, references, payloads and clips must stay inside its folder unless
+    *allow_outside* (see :mod:`usd_artbody.readers.usd_assets`).
+    """
+    from usd_artbody.readers.usd_assets import open_input_stage
 
-def open_stage(path: str | os.PathLike[str]) -> Usd.Stage:
-    """Open a stage for editing, with a clear error naming the file when it cannot be read."""
-    p = Path(path)
-    if not p.is_file():
-        raise InputError("no such file", str(p))
-    try:
-        stage = Usd.Stage.Open(str(p), Usd.Stage.LoadAll)
-    except Exception as exc:  # pxr raises Tf.ErrorException with a multi-line text
-        detail = usd_error_text(exc)
-        raise InputError(f"USD cannot open it ({detail})", str(p)) from None
-    if stage is None:
-        raise InputError("USD cannot open it", str(p))
-    return stage
+    return open_input_stage(path, allow_outside=allow_outside)

@@ -24,8 +24,12 @@ from usd_artbody.skeleton_spec import load_template as _template
 USD_EXT = (".usd", ".usda", ".usdc", ".usdz")
 
 
-def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
-    """The SkeletonSpec a reference names, or None when it is a body stage."""
+def skeleton_spec_of(ref: str, allow_outside: bool = False) -> SkeletonSpec | None:
+    """The SkeletonSpec a reference names, or None when it is a body stage.
+
+    *allow_outside* lets a USD source's arcs and an Inventor source's ``File`` nodes reach
+    outside the file's folder (refused by default).
+    """
     if ref in TEMPLATES:
         return _template(ref)
     p = Path(ref)
@@ -40,7 +44,7 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
         from usd_artbody.authoring import has_api, open_stage
         from usd_artbody.schema import BODY_ROOT_API
 
-        stage = open_stage(p)
+        stage = open_stage(p, allow_outside=allow_outside)
         if any(has_api(prim, BODY_ROOT_API) for prim in stage.Traverse()):
             return None
         from usd_artbody.usdskel import usdskel_skeleton_spec
@@ -49,7 +53,7 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
     if ext in (".iv", ".wrl"):
         from usd_artbody.readers.inventor_skeleton import inventor_skeleton
 
-        return inventor_skeleton(p).spec
+        return inventor_skeleton(p, allow_outside=allow_outside).spec
     if ext in (".gltf", ".glb"):
         from usd_artbody.readers.gltf_skeleton import gltf_skeleton_spec
 
@@ -62,11 +66,14 @@ def skeleton_spec_of(ref: str) -> SkeletonSpec | None:
     raise InputError(f"unknown skeleton format {ext!r}", ref)
 
 
-def body_on_stage(stage: Usd.Stage, ref: str, name: str | None = None) -> Body:
+def body_on_stage(
+    stage: Usd.Stage, ref: str, name: str | None = None, allow_outside: bool = False
+) -> Body:
     """Put the skeleton *ref* names on *stage* (its edit layer) and return the body.
 
     A BVH file brings its motion too (and sets the stage's frame rate and time range).
-    *name* renames the body prim of a skeleton (not of a copied body stage).
+    *name* renames the body prim of a skeleton (not of a copied body stage). *allow_outside*
+    as for :func:`skeleton_spec_of`.
     """
     if Path(ref).suffix.lower() == ".bvh" and Path(ref).is_file():
         from usd_artbody.animation.bvh_motion import body_from_bvh
@@ -75,13 +82,13 @@ def body_on_stage(stage: Usd.Stage, ref: str, name: str | None = None) -> Body:
     if Path(ref).suffix.lower() in USD_EXT and Path(ref).is_file():
         spec = None
     else:
-        spec = skeleton_spec_of(ref)
+        spec = skeleton_spec_of(ref, allow_outside)
     if spec is not None:
         return build_body(stage, spec, name)
     from usd_artbody.authoring import has_api, open_stage
     from usd_artbody.schema import BODY_ROOT_API
 
-    src = open_stage(ref)
+    src = open_stage(ref, allow_outside=allow_outside)
     if not any(has_api(prim, BODY_ROOT_API) for prim in src.Traverse()):
         # A UsdSkel stage: its skeleton, its animation as keys, its smooth skins.
         from usd_artbody.usdskel import import_usdskel, write_smooth_skin

@@ -52,6 +52,12 @@ _PARAMS = [
         "draw the candidate table after each pass to this PNG",
         metavar="TABLE.png",
     ),
+    Param(
+        "allow_outside",
+        "bool",
+        "let the geometry's (and bind's --skeleton file's) USD arcs and Inventor File nodes "
+        "reach outside their folder",
+    ),
 ]
 
 
@@ -65,6 +71,7 @@ def _run(
     report,
     report_text_path,
     report_picture=None,
+    allow_outside=False,
 ):
     options = BindOptions(
         mode=mode or "general",
@@ -73,7 +80,7 @@ def _run(
     )
     if options.thickness <= 0:
         raise ArtBodyError("bind: --thickness must be > 0")
-    facesets = load_geometry(geometry)
+    facesets = load_geometry(geometry, allow_outside=bool(allow_outside))
     body = ctx.body
     rig = Rig.from_body(body)
     result = bind_facesets(facesets, skeleton_array(rig), options)
@@ -93,8 +100,9 @@ def _run(
 
 def _adopt_units(ctx, geometry, result) -> None:
     """A skeleton calibrated onto a USD geometry stage now lives in that stage's units: take
-    its metersPerUnit and upAxis (other formats carry no units)."""
-    from pxr import Sdf, Usd, UsdGeom
+    its metersPerUnit (other formats carry no units). Read from the root layer's metadata,
+    where stage metadata lives, so the geometry is not composed a second time."""
+    from pxr import Sdf, UsdGeom
 
     if result.calibration.mode == "none" or Path(geometry).suffix.lower() not in (
         ".usd",
@@ -106,9 +114,8 @@ def _adopt_units(ctx, geometry, result) -> None:
     layer = Sdf.Layer.FindOrOpen(str(geometry))
     if layer is None or not layer.pseudoRoot.HasInfo("metersPerUnit"):
         return
-    geo = Usd.Stage.Open(layer)
     ctx.touch(Sdf.Path.absoluteRootPath)
-    UsdGeom.SetStageMetersPerUnit(ctx.stage, UsdGeom.GetStageMetersPerUnit(geo))
+    UsdGeom.SetStageMetersPerUnit(ctx.stage, float(layer.pseudoRoot.GetInfo("metersPerUnit")))
 
 
 def _summary(result, geometry) -> str:
@@ -137,6 +144,7 @@ def bind(
     report,
     report_text,
     report_picture,
+    allow_outside=False,
 ) -> Result:
     body, result, _ = _run(
         ctx,
@@ -148,6 +156,7 @@ def bind(
         report,
         report_text,
         report_picture,
+        allow_outside,
     )
     ctx.touch(body.path, deep=True)
     paths = write_binding(ctx.stage, body, result, keep_primitives=bool(keep_primitives))
@@ -171,7 +180,16 @@ def bind(
     group="Binding",
 )
 def bind_report(
-    ctx, geometry, mode, calibrate, no_calibrate, thickness, report, report_text, report_picture
+    ctx,
+    geometry,
+    mode,
+    calibrate,
+    no_calibrate,
+    thickness,
+    report,
+    report_text,
+    report_picture,
+    allow_outside=False,
 ) -> Result:
     _, result, options = _run(
         ctx,
@@ -183,5 +201,6 @@ def bind_report(
         report,
         report_text,
         report_picture,
+        allow_outside,
     )
     return Result(render_report(result, options), {"cases": result.case_counts()})

@@ -60,10 +60,21 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
             metavar="SKELETON_FILE",
         ),
         Param("name", "name", "body prim name (default: the skeleton's)"),
+        Param(
+            "allow_outside",
+            "bool",
+            "let the skeleton file's USD arcs and Inventor File nodes reach outside its folder",
+        ),
     ],
     group="Joints",
 )
-def new_body(ctx, template: str | None, from_file: str | None, name: str | None) -> Result:
+def new_body(
+    ctx,
+    template: str | None,
+    from_file: str | None,
+    name: str | None,
+    allow_outside: bool = False,
+) -> Result:
     if template and from_file:
         raise CommandError("new-body: give --template or --from, not both")
     from usd_artbody.skeleton_sources import USD_EXT, body_on_stage, skeleton_spec_of
@@ -72,18 +83,22 @@ def new_body(ctx, template: str | None, from_file: str | None, name: str | None)
     spec = (
         None
         if usd
-        else (skeleton_spec_of(from_file) if from_file else load_template(template or "human20"))
+        else (
+            skeleton_spec_of(from_file, bool(allow_outside))
+            if from_file
+            else load_template(template or "human20")
+        )
     )
     ctx.touch(Sdf.Path.absoluteRootPath)
     if spec is None:  # a body stage (its body is copied) or a UsdSkel stage (imported)
-        src_name = body_name_of(from_file)
+        src_name = body_name_of(from_file, bool(allow_outside))
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(src_name), deep=True)
-        body = body_on_stage(ctx.stage, from_file)
+        body = body_on_stage(ctx.stage, from_file, allow_outside=bool(allow_outside))
         n = len(body.joints())
     else:
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
         if from_file and from_file.lower().endswith(".bvh"):  # the body with its motion
-            body = body_on_stage(ctx.stage, from_file, name)
+            body = body_on_stage(ctx.stage, from_file, name, bool(allow_outside))
         else:
             body = build_body(ctx.stage, spec, name)
         n = len(spec.joints)
@@ -92,12 +107,12 @@ def new_body(ctx, template: str | None, from_file: str | None, name: str | None)
     )
 
 
-def body_name_of(path: str) -> str:
+def body_name_of(path: str, allow_outside: bool = False) -> str:
     """Name of the body prim in a body stage."""
     from usd_artbody.authoring import open_stage
     from usd_artbody.usdskel import find_skeleton
 
-    stage = open_stage(path)
+    stage = open_stage(path, allow_outside=allow_outside)
     try:
         return Body.find(stage).name
     except StageError:

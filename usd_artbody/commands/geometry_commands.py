@@ -41,7 +41,12 @@ GEOM = "Geom"
             "bool",
             "keep Inventor Cube/Sphere/Cylinder/Cone as implicit USD prims instead of meshes",
         ),
-        Param("allow_outside", "bool", "let Inventor File nodes read outside the file's folder"),
+        Param(
+            "allow_outside",
+            "bool",
+            "let the geometry's Inventor File nodes and USD arcs (sublayers, references, "
+            "payloads, clips) reach outside its folder",
+        ),
     ],
     group="Binding",
 )

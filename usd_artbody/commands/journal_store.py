@@ -308,12 +308,19 @@ class EditSession:
 
     @classmethod
     def open(
-        cls, path: str | os.PathLike[str], *, journal: bool = True, strict: bool = False
+        cls,
+        path: str | os.PathLike[str],
+        *,
+        journal: bool = True,
+        strict: bool = False,
+        allow_outside: bool = False,
     ) -> EditSession:
-        """Open the stage file at *path* for editing (with its journal)."""
+        """Open the stage file at *path* for editing (with its journal); its sublayers,
+        references, payloads and clips stay inside its folder unless *allow_outside*."""
         from usd_artbody.authoring import open_stage
 
-        return cls(open_stage(path), path, journal=journal, strict=strict)
+        stage = open_stage(path, allow_outside=allow_outside)
+        return cls(stage, path, journal=journal, strict=strict)
 
     @classmethod
     def new(cls, path: str | os.PathLike[str] | None = None, *, journal: bool = True):

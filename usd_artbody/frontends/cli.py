@@ -69,6 +69,15 @@ def _add_journal_options(p: argparse.ArgumentParser, journal: bool = True) -> No
         )
 
 
+def _add_allow_outside(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--allow-outside",
+        action="store_true",
+        help="let STAGE's sublayers, references, payloads and clips reach outside its folder "
+        "(refused by default)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     from usd_artbody.commands import registry
     from usd_artbody.skeleton_spec import TEMPLATES
@@ -113,6 +122,12 @@ def build_parser() -> argparse.ArgumentParser:
         "model, a glTF/GLB skin, or a BVH file (the body with its motion)",
     )
     p.add_argument("--name", help="body prim name (default: the skeleton's)")
+    p.add_argument(
+        "--allow-outside",
+        action="store_true",
+        help="let the --from file's USD arcs and Inventor File nodes reach outside its folder "
+        "(refused by default)",
+    )
     _add_journal_options(p)
 
     for name in ("info", "fk"):
@@ -120,9 +135,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("stage", metavar="STAGE")
         p.add_argument("--time", type=float, metavar="T", help="time code (default: default)")
         p.add_argument("--json", action="store_true", help="print JSON")
+        _add_allow_outside(p)
     p = sub.add_parser("check", help=_QUERY_HELP["check"], description=_QUERY_HELP["check"])
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("--warnings", action="store_true", help="report warnings too")
+    _add_allow_outside(p)
     p = sub.add_parser(
         "export-skeleton",
         help="write the body's skeleton as an artbody-skeleton JSON file",
@@ -130,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.json")
+    _add_allow_outside(p)
 
     p = sub.add_parser(
         "export-bvh",
@@ -139,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("stage", metavar="STAGE")
     p.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
+    _add_allow_outside(p)
 
     p = sub.add_parser(
         "export-skel",
@@ -154,6 +173,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="smooth weights (up to 4 influences "
         "per point, from the links) instead of one rigid influence",
     )
+    _add_allow_outside(p)
 
     p = sub.add_parser(
         "render",
@@ -177,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--view", choices=("front", "side", "back", "top", "three-quarter"), default="front"
     )
     p.add_argument("--size", type=int, default=640, help="picture size in pixels")
+    _add_allow_outside(p)
 
     imp = registry.get("import")
     p = sub.add_parser(
@@ -212,6 +233,8 @@ def build_parser() -> argparse.ArgumentParser:
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
         p.add_argument("stage", metavar="STAGE", help="the stage to edit")
         registry.add_arguments(p, cmd)
+        if not any(q.name == "allow_outside" for q in cmd.params):  # else that one covers STAGE
+            _add_allow_outside(p)
         _add_output(p)
 
     _add_frontends(sub)
@@ -230,6 +253,7 @@ def _add_frontends(sub) -> None:
     )
     p.add_argument("stage", metavar="STAGE", help="the stage to edit")
     p.add_argument("script", metavar="SCRIPT", help="the script file ('-': standard input)")
+    _add_allow_outside(p)
     _add_output(p)
 
     for verb, what in (("undo", "the last edit"), ("redo", "the last undone edit")):
@@ -249,6 +273,7 @@ def _add_frontends(sub) -> None:
         p.add_argument(
             "--list", action="store_true", help="only list the journal (done and undone edits)"
         )
+        _add_allow_outside(p)
         _add_journal_options(p, journal=False)
 
     p = sub.add_parser(
@@ -265,6 +290,7 @@ def _add_frontends(sub) -> None:
     p.add_argument(
         "--no-journal", action="store_true", help="neither read nor write the undo journal"
     )
+    _add_allow_outside(p)
 
     p = sub.add_parser(
         "usdview-plugin-path",
@@ -308,7 +334,9 @@ def _warn(args, session) -> None:
 def _open_session(args):
     from usd_artbody.commands.journal_store import EditSession
 
-    session = EditSession.open(args.stage, journal=not args.no_journal)
+    session = EditSession.open(
+        args.stage, journal=not args.no_journal, allow_outside=args.allow_outside
+    )
     _warn(args, session)
     return session
 
@@ -393,7 +421,7 @@ def cmd_info(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.body import Body
 
-    stage = open_stage(args.stage)
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
     if args.json:
         body = Body.find(stage)
         info = {
@@ -416,7 +444,7 @@ def cmd_fk(args) -> int:
     from usd_artbody.body import Body
     from usd_artbody.rig import Rig, read_local
 
-    stage = open_stage(args.stage)
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
     body = Body.find(stage)
     rig = Rig.from_body(body, args.time)
     q, t = read_local(body, rig, args.time)
@@ -445,7 +473,7 @@ def cmd_check(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.validation import validate
 
-    stage = open_stage(args.stage)
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
     issues = validate(stage, include_warnings=args.warnings)
     for i in issues:
         print(f"{args.stage}: {i}")
@@ -463,7 +491,12 @@ def cmd_new(args) -> int:
 
     _check_record(args)
     session = EditSession.new(journal=not args.no_journal)
-    params = {"template": args.template, "from_file": args.from_file, "name": args.name}
+    params = {
+        "template": args.template,
+        "from_file": args.from_file,
+        "name": args.name,
+        "allow_outside": args.allow_outside,
+    }
     line = format_command("new-body", params)
     result = session.run("new-body", params, line)
     out = session.save(args.output)
@@ -500,7 +533,7 @@ def cmd_bind(args) -> int:
     cmd = registry.get("bind")
     layer = Sdf.Layer.CreateAnonymous(".usda")
     stage = Usd.Stage.Open(layer)
-    body_on_stage(stage, args.skeleton)
+    body_on_stage(stage, args.skeleton, allow_outside=args.allow_outside)
     JournalStore(args.output).discard()  # a new stage: an old journal there no longer applies
     params = {p.name: getattr(args, p.name) for p in cmd.params}
     same = (
@@ -519,7 +552,8 @@ def cmd_export_skel(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.usdskel import export_usdskel
 
-    out = export_usdskel(open_stage(args.stage), args.output, smooth=args.smooth)
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
+    out = export_usdskel(stage, args.output, smooth=args.smooth)
     print(f"{out}: UsdSkel form of {args.stage}")
     return 0
 
@@ -547,7 +581,7 @@ def cmd_render(args) -> int:
             raise CommandError(f"--frames {args.frames!r} is not A:B") from None
         frames = (a, b)
     out = render(
-        open_stage(args.stage),
+        open_stage(args.stage, allow_outside=args.allow_outside),
         args.output,
         time=args.time,
         frames=frames,
@@ -565,7 +599,7 @@ def cmd_export_skeleton(args) -> int:
     from usd_artbody.body import Body
     from usd_artbody.skeleton_spec import spec_from_body
 
-    stage = open_stage(args.stage)
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
     spec = spec_from_body(Body.find(stage))
     with atomic_output(args.output) as tmp:
         tmp.write_text(spec.dumps(), encoding="utf-8")
@@ -579,7 +613,7 @@ def cmd_export_bvh(args) -> int:
     from usd_artbody.body import Body
     from usd_artbody.readers.bvh import write_bvh
 
-    stage = open_stage(args.stage)
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
     bvh = bvh_from_body(Body.find(stage))
     out = write_bvh(bvh, args.output)
     print(f"{out}: {len(bvh.joints)} joints, {bvh.frame_count} frame(s)")
@@ -603,19 +637,13 @@ def cmd_edit(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from usd_artbody.errors import InputError
-    from usd_artbody.frontends.script import run_script
+    from usd_artbody.frontends.script import read_script, run_script
 
     _check_record(args)
     if args.script == "-":
         text, source = sys.stdin.read(), "<stdin>"
     else:
-        try:
-            text = Path(args.script).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) else "not UTF-8 text"
-            raise InputError(f"cannot read the script ({reason})", args.script) from None
-        source = args.script
+        text, source = read_script(args.script), args.script
     session = _open_session(args)
     results = run_script(session, text, source)
     out = _save(session, args)
@@ -632,7 +660,7 @@ def cmd_journal(args) -> int:
     from usd_artbody.frontends.script import ParsedLine, run_parsed
 
     _check_record(args)
-    session = EditSession.open(args.stage, strict=True)
+    session = EditSession.open(args.stage, strict=True, allow_outside=args.allow_outside)
     if session.store is None or not session.store.exists():
         raise CommandError(
             f"{args.stage}: no undo journal beside it ({Path(args.stage).name}.artbody-journal/"
@@ -659,7 +687,7 @@ def cmd_journal(args) -> int:
 def cmd_shell(args) -> int:
     from usd_artbody.frontends.shell import Shell
 
-    shell = Shell(args.stage, journal=not args.no_journal)
+    shell = Shell(args.stage, journal=not args.no_journal, allow_outside=args.allow_outside)
     return shell.run()
 
 

@@ -31,14 +31,16 @@ any editing subcommand appends it, the shell's ``history`` prints it, the journa
 from __future__ import annotations
 
 import math
+import os
 import re
 import shlex
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from usd_artbody.commands import registry
 from usd_artbody.commands.journal_store import EditSession
-from usd_artbody.errors import ArtBodyError, CommandError
+from usd_artbody.errors import ArtBodyError, CommandError, InputError
 
 JOURNAL_WORDS = ("undo", "redo")
 _JOINT_ID = re.compile(r"#\d+")
@@ -50,6 +52,25 @@ class ScriptError(CommandError):
 
 
 # -- reading lines ------------------------------------------------------------------------------
+def read_script(path: str | os.PathLike[str]) -> str:
+    """The text of the script file at *path* (UTF-8); an :class:`InputError` if unreadable."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read the script ({exc.strerror})", os.fspath(path)) from None
+    return decode_script(data, os.fspath(path))
+
+
+def decode_script(data: bytes, source: str = "<script>") -> str:
+    """A script's bytes as text: UTF-8 (a BOM is dropped), else an :class:`InputError`."""
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"cannot read the script (not UTF-8 text: byte {exc.start})", source
+        ) from None
+
+
 def strip_comment(text: str, continued: bool = False) -> str:
     """*text* without its comment: from a ``#`` that begins a word and is not a joint id
     (``#N``), or from a ``#`` that begins the line (unless *continued*: the line goes on from

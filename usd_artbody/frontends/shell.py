@@ -71,6 +71,8 @@ class Shell(cmd.Cmd):
         Read and write the stage's undo journal (``STAGE.artbody-journal/``).
     interactive
         Print prompts and ask before quitting with unsaved edits (default: stdin is a tty).
+    allow_outside
+        Let the stage's sublayers, references, payloads and clips reach outside its folder.
     """
 
     def __init__(
@@ -82,6 +84,7 @@ class Shell(cmd.Cmd):
         stderr: IO[str] | None = None,
         journal: bool = True,
         interactive: bool | None = None,
+        allow_outside: bool = False,
     ) -> None:
         super().__init__(completekey="tab", stdin=stdin, stdout=stdout)
         self.err = stderr if stderr is not None else sys.stderr
@@ -90,7 +93,7 @@ class Shell(cmd.Cmd):
         self.use_rawinput = self.interactive and stdin is None
         path = Path(path)
         if path.exists():
-            self.session = EditSession.open(path, journal=journal)
+            self.session = EditSession.open(path, journal=journal, allow_outside=allow_outside)
         else:
             self.session = EditSession.new(path, journal=journal)
         self.time: float | None = None

@@ -23,7 +23,11 @@ USD = (".usd", ".usda", ".usdc", ".usdz")
 
 
 def load_geometry(path: str | os.PathLike[str], allow_outside: bool = False) -> list[FaceSet]:
-    """Read the facesets of any supported geometry file (see the module docstring)."""
+    """Read the facesets of any supported geometry file (see the module docstring).
+
+    *allow_outside* lets an Inventor file's ``File`` nodes, and a USD file's sublayers,
+    references, payloads and clips, reach outside the file's folder (refused by default).
+    """
     p = Path(path)
     if not p.is_file():
         raise InputError("no such file", str(p))
@@ -39,6 +43,6 @@ def load_geometry(path: str | os.PathLike[str], allow_outside: bool = False) -> 
     if ext in USD:
         from usd_artbody.readers.usd_meshes import load_usd_meshes
 
-        return load_usd_meshes(p)
+        return load_usd_meshes(p, allow_outside=allow_outside)
     known = " ".join(INVENTOR + MESHES + USD)
     raise InputError(f"unknown geometry format {ext or '(none)'!r} (known: {known})", str(p))

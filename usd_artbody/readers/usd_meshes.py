@@ -44,15 +44,15 @@ from __future__ import annotations
 import os
 import warnings
 from collections.abc import Iterable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pxr import Sdf, Tf, Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.errors import InputError
 from usd_artbody.faceset import FaceSet
 from usd_artbody.readers.meshes import face_corners, unique_names
+from usd_artbody.readers.usd_assets import open_input_stage
 
 SPHERE_SLICES = 24
 """Segments round the sphere's Z axis."""
@@ -77,6 +77,7 @@ def load_usd_meshes(
     time: Usd.TimeCode | float = Usd.TimeCode.Default(),  # noqa: B008 (immutable value)
     *,
     subset_family: str | None = None,
+    allow_outside: bool = False,
 ) -> list[FaceSet]:
     """Read every Mesh and implicit Cube/Sphere/Cylinder/Cone of a stage as world FaceSets.
 
@@ -88,6 +89,10 @@ def load_usd_meshes(
         The time code at which points, transforms and primvars are read.
     subset_family
         The GeomSubset family that splits meshes (see the module docstring for the default).
+    allow_outside
+        Let the file's sublayers, references, payloads and clips lead outside its folder
+        (by default they are refused: :mod:`usd_artbody.readers.usd_assets`). Not used when
+        an open stage is given.
 
     Returns
     -------
@@ -99,13 +104,15 @@ def load_usd_meshes(
     ------
     UsdMeshError
         If the file cannot be opened, or a Mesh or subset is malformed.
+    OutsideAssetError
+        If an arc of the file leads outside its folder (without *allow_outside*).
 
     Warns
     -----
     UsdMeshWarning
         For skipped gprims, empty meshes and badly sized primvars.
     """
-    stage, source = _open(path_or_stage)
+    stage, source = _open(path_or_stage, allow_outside)
     time = time if isinstance(time, Usd.TimeCode) else Usd.TimeCode(float(time))
     reader = _Reader(stage, source, time, subset_family)
     predicate = Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)
@@ -120,21 +127,14 @@ def load_usd_meshes(
     return reader.facesets
 
 
-def _open(path_or_stage: str | os.PathLike[str] | Usd.Stage) -> tuple[Usd.Stage, str]:
+def _open(
+    path_or_stage: str | os.PathLike[str] | Usd.Stage, allow_outside: bool
+) -> tuple[Usd.Stage, str]:
     if isinstance(path_or_stage, Usd.Stage):
         layer = path_or_stage.GetRootLayer()
         return path_or_stage, layer.realPath or layer.identifier
     source = os.fspath(path_or_stage)
-    if not Path(source).is_file():
-        raise UsdMeshError("no such file", source)
-    try:
-        stage = Usd.Stage.Open(source, Usd.Stage.LoadAll)
-    except Tf.ErrorException as exc:
-        first = str(exc).strip().splitlines()
-        raise UsdMeshError(f"cannot open as USD: {first[-1] if first else exc}", source) from exc
-    if stage is None:
-        raise UsdMeshError("cannot open as USD", source)
-    return stage, source
+    return open_input_stage(source, allow_outside=allow_outside, error=UsdMeshError), source
 
 
 def _world_matrix(cache: UsdGeom.XformCache, prim: Usd.Prim) -> np.ndarray:
