@@ -1,24 +1,39 @@
 """A longer fuzz run than CI's: mutate real inputs (Inventor ASCII and binary, BVH, glTF,
-skeleton files) and check that only the project's own errors come out, each input within a
-time bound. Prints how many inputs were tried.
+skeleton files, edit scripts) and check that only the project's own errors come out, each input
+within a time bound and within a memory bound (tracemalloc's peak <= 32 MiB + 256 x the input's
+size; for a script the input is the script and the stage it edits). Prints how many inputs were
+tried (each reader gets an equal share of the time), the slowest, and the largest peak memory
+per reader.
 
 Run:  python benchmarks/fuzz.py [--seconds 60] [--seed 0]
-Last line:  RESULT fuzz inputs=<n> failures=<m>
+Last line:  RESULT fuzz inputs=<n> failures=<m> max_peak_mib=<p> max_bound_fraction=<f>
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import random
+import resource
+import sys
 import tempfile
 import time
-import warnings
+import tracemalloc
 from pathlib import Path
-
-from usd_artbody.errors import ArtBodyError
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / "tests" / "data"
+sys.path.insert(0, str(REPO))
+
+from tests.fuzzing import (  # noqa: E402  (after the path is set)
+    ScriptRunner,
+    measure,
+    memory_bound,
+    mutate_script,
+    script_seeds,
+    script_workspace,
+)
+from usd_artbody.errors import ArtBodyError  # noqa: E402
 
 
 def mutate(data: bytes, rng: random.Random) -> bytes:
@@ -70,33 +85,74 @@ def main() -> None:
     ap.add_argument("--per-input", type=float, default=2.0, help="time bound per input (s)")
     args = ap.parse_args()
     rng = random.Random(args.seed)
-    tried = failures = slow = 0
+    tried = failures = slow = heavy = 0
     counts: dict[str, int] = {}
-    end = time.monotonic() + args.seconds
+    peaks: dict[str, tuple[int, int]] = {}  # reader -> (largest peak, its input size)
+    slowest: dict[str, float] = {}
+    spent: dict[int, float] = {}  # reader -> seconds spent on it
+    worst_fraction = per_byte = 0.0
+    tracemalloc.start()
     with tempfile.TemporaryDirectory() as tmp:
         cases = readers()
+        work = script_workspace(Path(tmp) / "scripts")
+        os.chdir(work)  # what a mutated script writes lands here
+        runner = ScriptRunner()
+        seeds = script_seeds()
+        end = time.monotonic() + args.seconds
         while time.monotonic() < end:
-            name, fn, sources, ext = rng.choice(cases)
-            src = rng.choice(sources)
-            path = Path(tmp) / f"m{ext or src.suffix}"
-            path.write_bytes(mutate(src.read_bytes(), rng))
-            t0 = time.monotonic()
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    fn(path)
-            except ArtBodyError:
-                pass
-            except Exception as exc:  # what we hunt for
-                failures += 1
-                print(f"FAIL {name} from {src.name}: {type(exc).__name__}: {exc}")
-            if time.monotonic() - t0 > args.per_input:
+            kind = min(range(len(cases) + 1), key=lambda k: spent.get(k, 0.0))  # equal time each
+            t_input = time.monotonic()
+            if kind == len(cases):
+                name, label = "script", rng.choice(sorted(seeds))
+                data = mutate_script(seeds[label], rng.choice, rng.randint)
+                size = len(data) + runner.stage_size
+                m = measure(runner, data, "m.artbody")
+            else:
+                name, fn, sources, ext = cases[kind]
+                src = rng.choice(sources)
+                label = src.name
+                path = Path(tmp) / f"m{ext or src.suffix}"
+                data = mutate(src.read_bytes(), rng)
+                path.write_bytes(data)
+                size = len(data)
+                m = measure(fn, path)
+            if m.error is not None and not isinstance(m.error, ArtBodyError):
+                failures += 1  # what we hunt for
+                print(f"FAIL {name} from {label}: {type(m.error).__name__}: {m.error}")
+            if m.seconds > args.per_input:
                 slow += 1
-                print(f"SLOW {name} from {src.name}: {time.monotonic() - t0:.1f} s")
+                print(f"SLOW {name} from {label}: {m.seconds:.1f} s")
+            fraction = m.peak / memory_bound(size)
+            if size >= 1024:
+                per_byte = max(per_byte, m.peak / size)
+            worst_fraction = max(worst_fraction, fraction)
+            if fraction > 1:
+                heavy += 1
+                print(f"HEAVY {name} from {label}: {m.peak / 2**20:.1f} MiB for {size} bytes")
+            if m.peak > peaks.get(name, (-1, 0))[0]:
+                peaks[name] = (m.peak, size)
+            slowest[name] = max(slowest.get(name, 0.0), m.seconds)
             tried += 1
             counts[name] = counts.get(name, 0) + 1
-    print(f"tried {tried} inputs in {args.seconds:g} s: {counts}; {slow} over {args.per_input:g} s")
-    print(f"RESULT fuzz inputs={tried} failures={failures + slow}")
+            spent[kind] = spent.get(kind, 0.0) + time.monotonic() - t_input
+            del m
+        os.chdir(REPO)
+    tracemalloc.stop()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    print(f"tried {tried} inputs in {args.seconds:g} s: {counts}")
+    print(f"{slow} over {args.per_input:g} s; slowest per reader (s): ", end="")
+    print(", ".join(f"{k} {v:.2f}" for k, v in sorted(slowest.items())))
+    print(f"{heavy} over the memory bound; largest peak per reader (MiB, for an input of bytes): ")
+    print(", ".join(f"{k} {p / 2**20:.2f} ({s})" for k, (p, s) in sorted(peaks.items())))
+    print(
+        f"worst peak / bound: {worst_fraction:.3f}; largest peak / size (inputs >= 1 KiB): "
+        f"{per_byte:.0f}; whole-process max RSS {rss:.0f} MiB"
+    )
+    top = max((p for p, _ in peaks.values()), default=0) / 2**20
+    print(
+        f"RESULT fuzz inputs={tried} failures={failures + slow + heavy} "
+        f"max_peak_mib={top:.2f} max_bound_fraction={worst_fraction:.3f}"
+    )
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Mutated Inventor files (bytes flipped, cut, duplicated, deleted, counts overwritten) must
-give FaceSets or an InventorError: never another exception, a hang or a huge allocation.
+give FaceSets or an InventorError: never another exception, a hang or a huge allocation
+(tracemalloc's peak stays within ``tests.fuzzing.memory_bound`` of the input's size).
 
 Seeds are SGI sample models (binary V2.1 and V2.0; CI installs inventor-data, and these tests
 fail if it is missing) and the ASCII fixtures in tests/data/inventor/.
@@ -17,6 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from tests.fuzzing import measure, memory_bound
 from usd_artbody.faceset import FaceSet
 from usd_artbody.readers.inventor import InventorError, load_inventor
 
@@ -119,7 +121,11 @@ def test_mutated_files_give_facesets_or_inventor_error(seeds):
     @given(mutations(seeds))
     def check(case: tuple[Path, bytes]) -> None:
         path, data = case
-        result = _read(path, data)
+        m = measure(_read, path, data)
+        if m.error is not None:
+            raise m.error
+        assert m.peak <= memory_bound(len(data)), f"{m.peak} bytes for {len(data)} bytes"
+        result = m.result
         if isinstance(result, InventorError):
             assert result.path and result.location, result
         else:

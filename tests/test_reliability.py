@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from pxr import Sdf
 
 from tests.conftest import run_cli
+from tests.fuzzing import measure, memory_bound
 from usd_artbody.authoring import save_layer
 from usd_artbody.errors import ArtBodyError
 
@@ -108,6 +109,15 @@ def _mutate(data: bytes, draw) -> bytes:
     return data[:i] + draw(st.binary(min_size=1, max_size=8)) + data[i:]
 
 
+def _only_our_errors_within_memory(read, path: Path) -> None:
+    """``read(path)`` returns or raises our error, its peak memory within the bound."""
+    m = measure(read, path)
+    if m.error is not None and not isinstance(m.error, ArtBodyError):
+        raise m.error
+    size = path.stat().st_size
+    assert m.peak <= memory_bound(size), f"{m.peak} bytes of memory for {size} bytes of input"
+
+
 _FUZZ = settings(
     max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
@@ -121,10 +131,7 @@ def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
     src = (DATA / "bvh" / "fairmotion_sinusoidal.bvh").read_bytes()
     path = tmp_path / "m.bvh"
     path.write_bytes(_mutate(src, data.draw))
-    try:
-        load_bvh(path)
-    except ArtBodyError:
-        pass
+    _only_our_errors_within_memory(load_bvh, path)
 
 
 @_FUZZ
@@ -135,10 +142,7 @@ def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
     src = (DATA / "gltf" / "SimpleSkin.gltf").read_bytes()
     path = tmp_path / "m.gltf"
     path.write_bytes(_mutate(src, data.draw))
-    try:
-        load_gltf_skin(path)
-    except ArtBodyError:
-        pass
+    _only_our_errors_within_memory(load_gltf_skin, path)
 
 
 @_FUZZ
@@ -151,8 +155,44 @@ def test_mutated_skeleton_files_give_only_our_errors(data, tmp_path: Path) -> No
     ).read_bytes()
     path = tmp_path / "m.json"
     path.write_bytes(_mutate(src, data.draw))
-    try:
-        spec = load_skeleton_file(path)
-        json.dumps(spec.to_json())
-    except ArtBodyError:
-        pass
+    _only_our_errors_within_memory(lambda p: json.dumps(load_skeleton_file(p).to_json()), path)
+
+
+_RUNS_CODE = {"eval", "exec", "compile", "__import__", "breakpoint"}
+_RUNS_MODULES = {
+    "pickle", "cPickle", "_pickle", "marshal", "shelve", "dill", "cloudpickle", "joblib",
+    "yaml", "subprocess", "runpy", "code", "codeop", "ctypes",
+}  # fmt: skip
+_RUNS_ATTRS = {
+    ("np", "load"), ("numpy", "load"), ("os", "system"), ("os", "popen"), ("os", "execv"),
+    ("os", "execvp"), ("os", "spawnv"), ("os", "startfile"), ("importlib", "import_module"),
+}  # fmt: skip
+
+
+def test_nothing_from_an_input_is_executed_or_unpickled() -> None:
+    """No reader (nor anything else in the package) evaluates, compiles, unpickles or runs a
+    program: no eval/exec/compile, no pickle/marshal/shelve/yaml, no np.load, no subprocess."""
+    import ast
+
+    package = Path(__file__).resolve().parents[1] / "usd_artbody"
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
+        for node in ast.walk(tree):
+            where = f"{path.relative_to(package.parent)}:{getattr(node, 'lineno', 0)}"
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                if node.func.id in _RUNS_CODE:
+                    found.append(f"{where}: {node.func.id}()")
+            elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+                if (node.value.id, node.attr) in _RUNS_ATTRS:
+                    found.append(f"{where}: {node.value.id}.{node.attr}")
+            elif isinstance(node, ast.Import):
+                found += [
+                    f"{where}: import {a.name}"
+                    for a in node.names
+                    if a.name.split(".")[0] in _RUNS_MODULES
+                ]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                if node.module.split(".")[0] in _RUNS_MODULES:
+                    found.append(f"{where}: from {node.module} import ...")
+    assert found == []

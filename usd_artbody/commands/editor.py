@@ -68,6 +68,12 @@ class Editor:
         if missing:
             raise CommandError(f"{cmd.name}: missing {', '.join(missing)}")
         args = {p.name: params.get(p.name, p.default) for p in cmd.params}
+        for p in cmd.params:  # no OS call takes a NUL in a file name (Python raises ValueError)
+            if p.kind == "path" and isinstance(args[p.name], str) and "\0" in args[p.name]:
+                what = p.metavar or p.name if p.positional else p.flag
+                raise CommandError(
+                    f"{cmd.name}: {what} {args[p.name]!r}: a file name cannot hold a NUL character"
+                )
         if self._recorder is not None:
             raise RuntimeError("commands do not nest")
         self._recorder = Recorder(self.layer, cmd.name)

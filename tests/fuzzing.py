@@ -1,0 +1,202 @@
+"""What the fuzzers share (CI's hypothesis tests and ``benchmarks/fuzz.py``): the memory a run
+takes, its bound, and edit scripts as fuzzing inputs (seeds, mutations, a fresh stage each).
+
+Memory is ``tracemalloc``'s peak over one input: Python objects and numpy arrays (numpy
+reports its buffers to tracemalloc), not what USD's C++ allocates. The readers fuzzed
+(Inventor, BVH, glTF, skeleton JSON) hold their data in exactly those; scripts edit a USD stage,
+whose own layers are outside the count.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+import tracemalloc
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "tests" / "data"
+SCRIPTS = DATA / "scripts"
+
+MEMORY_CONSTANT = 32 * 2**20
+"""Bytes any input may take whatever its size (imports, caches, a stage's Python views)."""
+MEMORY_PER_BYTE = 256
+"""Bytes of peak memory allowed per byte of input, on top of :data:`MEMORY_CONSTANT`."""
+
+
+def memory_bound(size: int) -> int:
+    """The peak memory (bytes) an input of *size* bytes may take."""
+    return MEMORY_CONSTANT + MEMORY_PER_BYTE * size
+
+
+@dataclass
+class Measured:
+    """One run: what it returned or raised, how long it took, its peak memory."""
+
+    result: Any
+    error: BaseException | None
+    seconds: float
+    peak: int
+
+
+def measure(fn: Callable[..., Any], *args: Any) -> Measured:
+    """Run ``fn(*args)`` under tracemalloc; exceptions are caught and returned."""
+    started = not tracemalloc.is_tracing()
+    if started:
+        tracemalloc.start()
+    tracemalloc.reset_peak()
+    base = tracemalloc.get_traced_memory()[0]
+    t0 = time.perf_counter()
+    result = error = None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            result = fn(*args)
+    except Exception as exc:  # returned to the caller, who decides what may escape
+        error = exc
+    seconds = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1] - base
+    if started:
+        tracemalloc.stop()
+    return Measured(result, error, seconds, max(peak, 0))
+
+
+# -- edit scripts ---------------------------------------------------------------------------------
+def script_seeds() -> dict[str, str]:
+    """Real scripts: ``tests/data/scripts/*.artbody`` and the guide's ``edits.artbody``."""
+    seeds = {p.name: p.read_text(encoding="utf-8") for p in sorted(SCRIPTS.glob("*.artbody"))}
+    guide = (REPO / "docs" / "guide.md").read_text(encoding="utf-8")
+    seeds["guide.md"] = guide.split("```text\n# edits.artbody\n", 1)[1].split("```", 1)[0]
+    return seeds
+
+
+def script_workspace(folder: Path) -> Path:
+    """Copy the files the seed scripts name into *folder*/in/ (scripts run in *folder*, so
+    whatever a mutated script writes lands there)."""
+    inp = folder / "in"
+    inp.mkdir(parents=True, exist_ok=True)
+    for src in (
+        DATA / "meshes" / "groups.obj",
+        DATA / "meshes" / "groups.mtl",
+        DATA / "meshes" / "tetra.off",
+        REPO / "examples" / "bvh" / "clip.bvh",
+        REPO / "examples" / "bvh" / "names.json",
+    ):
+        shutil.copy(src, inp / src.name)
+    shutil.copytree(DATA / "usd_sandbox" / "input", inp / "usd", dirs_exist_ok=True)
+    shutil.copy(DATA / "usd_sandbox" / "outside.usda", inp / "outside.usda")
+    return folder
+
+
+class ScriptRunner:
+    """Runs script bytes as ``artbody run`` does (UTF-8, one transaction) on a fresh copy of
+    a human20 stage; the edited root layer is serialised, as saving would."""
+
+    def __init__(self) -> None:
+        from usd_artbody.commands.journal_store import EditSession
+
+        session = EditSession.new(journal=False)
+        session.run("new-body", {"template": "human20"})
+        self.base = session.stage.GetRootLayer()
+        self.stage_size = len(self.base.ExportToString())
+
+    def __call__(self, data: bytes, source: str = "fuzz.artbody") -> int:
+        from pxr import Sdf, Usd
+
+        from usd_artbody.commands.journal_store import EditSession
+        from usd_artbody.frontends.script import decode_script, run_script
+
+        text = decode_script(data, source)
+        layer = Sdf.Layer.CreateAnonymous(".usda")
+        layer.TransferContent(self.base)
+        session = EditSession(Usd.Stage.Open(layer), None, journal=False)
+        results = run_script(session, text, source)
+        layer.ExportToString()
+        return len(results)
+
+
+NASTY_WORDS = [
+    # numbers
+    "nan", "-nan", "inf", "-inf", "1e308", "-1e308", "1e400", "1e-320", "0", "-0", "-1",
+    "2147483648", "99999999999999999999", "0x10", "1_000", "½",
+    # joints and paths
+    "#0", "#1", "#-1", "#99999999", "/", "/Human", "/Human/pelvis", "pelvis", "..", "''",
+    '""', "in/clip.bvh", "in/usd/reference_up.usda", "../outside.usda",
+    # options
+    "--time", "--limits", "--at", "--parent", "--type", "--axis", "--scale", "--fps",
+    "--start", "--target", "--effector", "--root", "--no-limits", "--strict", "--key",
+    "--allow-outside", "--", "-", "--=",
+    # syntax
+    "'", '"', "\\", "#", "\\\n", ";", "|", "$(x)", "`x`", "*", ":", "0:", "-10:nan",
+    "inf:-inf", "1:0", "\x00", "\t", "\r",
+    # commands
+    "undo", "redo", "undo 1000000", "delete", "reparent", "ik", "key", "unkey", "new-body",
+    "set-root", "time-range", "import", "bind", "motion", "rename", "add-joint", "set", "pose",
+]  # fmt: skip
+NASTY_LINES = [
+    "undo 1000000",
+    "redo 99",
+    "delete #1",
+    "reparent #1 #20",
+    "reparent #20 #1",
+    "time-range 0 1e12 --fps 1e9",
+    "time-range 1e308 -1e308",
+    "key #3 1e308 0 0 --time 1e308",
+    "pose #1 nan nan nan 1 2 3",
+    "set-root --scale 0",
+    "set-root --scale 1e308 -1e308 0",
+    "ik --effector l_wrist --target nan 0 0",
+    "ik --effector r_ankle --target 1e308 1e308 1e308 --method ccd --key --time 3",
+    "add-joint --parent #1 --name n --at inf 0 0 --link-length -1",
+    "set #7 --limits 90:-90",
+    "motion in/clip.bvh --start 1e308 --scale nan",
+    "new-body --template quadruped",
+    "import in/usd/reference_up.usda",
+    "bind in/tetra.off --thickness 1e-300",
+]
+
+
+def mutate_script(
+    text: str, pick: Callable[[Sequence[Any]], Any], integer: Callable[[int, int], int]
+) -> bytes:
+    """Mutate a script 1-4 times: bytes flipped, cut, duplicated, deleted or inserted; words
+    replaced by nasty ones; lines duplicated, swapped or added. *pick* chooses from a
+    sequence and *integer(a, b)* draws from a..b, so hypothesis and ``random`` both drive it."""
+    data = bytearray(text.encode("utf-8"))
+    for _ in range(integer(1, 4)):
+        op = pick(["flip", "cut", "dup", "delete", "insert", "word", "line", "swap", "nasty"])
+        if not data and op not in ("insert", "nasty"):
+            continue
+        n = len(data)
+        i = integer(0, max(n - 1, 0))
+        j = min(n, i + integer(1, 64))
+        if op == "flip":
+            data[i] ^= integer(1, 255)
+        elif op == "cut":
+            del data[i:]
+        elif op == "dup":
+            data[i:i] = data[i:j]
+        elif op == "delete":
+            del data[i:j]
+        elif op == "insert":
+            data[i:i] = bytes(integer(0, 255) for _ in range(integer(1, 8)))
+        elif op == "word":
+            words = data.split(b" ")
+            k = integer(0, len(words) - 1)
+            words[k] = pick(NASTY_WORDS).encode("utf-8")
+            data = bytearray(b" ".join(words))
+        else:
+            lines = data.split(b"\n")
+            k, m = integer(0, len(lines) - 1), integer(0, len(lines) - 1)
+            if op == "line":
+                lines.insert(k, lines[m])
+            elif op == "swap":
+                lines[k], lines[m] = lines[m], lines[k]
+            else:
+                lines.insert(k, pick(NASTY_LINES).encode("utf-8"))
+            data = bytearray(b"\n".join(lines))
+    return bytes(data)
