@@ -6,6 +6,7 @@ import runpy
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from pxr import Usd
 
@@ -42,13 +43,68 @@ def test_cesiumman_example(tmp_path: Path, capsys) -> None:
 
 
 def test_legodog_example(tmp_path: Path, capsys) -> None:
-    if not Path("/usr/share/inventor/data/models/toys/legoDog.iv").is_file():
+    model = Path("/usr/share/inventor/data/models/toys/legoDog.iv")
+    if not model.is_file():
         pytest.fail("inventor-data is not installed")
     _run(REPO / "examples" / "legodog" / "legodog.py", str(tmp_path))
     assert "bound 86 facesets" in capsys.readouterr().out
     stage = Usd.Stage.Open(str(tmp_path / "legodog.usda"))
     assert validate(stage) == []
     assert stage.GetEndTimeCode() == 16
+    bound: dict[str, set[str]] = {}
+    for prim in stage.Traverse():
+        if "ArtSkinAPI" in prim.GetAppliedSchemas():
+            joint = prim.GetParent()
+            assert "ArtJointAPI" in joint.GetAppliedSchemas()
+            name = prim.GetAttribute("artbody:sourceFaceset").Get()
+            bound.setdefault(name, set()).add(joint.GetName())
+    from usd_artbody.readers.inventor import load_inventor
+
+    facesets = load_inventor(model)
+    assert set(bound) == {f.name for f in facesets}
+    # The ten 2x4 bricks (the facesets wider than 2 cm; each is followed by its studs), read
+    # off the model by hand: bottom layer four flat legs, the belly and the tail; two body
+    # bricks above; two head bricks stacked on the front one.
+    bricks = {
+        "Cube_0": "l_front_leg",
+        "Cube_9": "r_front_leg",
+        "Cube_54": "l_hind_leg",
+        "Cube_18": "r_hind_leg",
+        "Cube_27": "tail",
+        "Cube_72": "chest",
+        "Cube_45": "pelvis",
+        "Cube_36": "chest",
+        "Cube_63": "head",
+        "Cube_81": "head",
+    }
+    boxes = {}
+    for f in facesets:
+        lo, hi = f.points.min(0), f.points.max(0)
+        if (hi - lo).max() > 0.02:
+            boxes[f.name] = (lo, hi)
+    assert set(boxes) == set(bricks)
+    for name, joint in bricks.items():
+        assert bound[name] == {joint}, name
+    # A stud should move with its own brick, or with the brick it is pushed into (its centre
+    # inside that brick's box): both are right for a rigid toy.
+    wrong = []
+    order = sorted(bricks, key=lambda n: int(n.split("_")[1]))
+    for f in facesets:
+        if f.name in bricks:
+            continue
+        index = int(f.name.split("_")[1])
+        own = max((b for b in order if int(b.split("_")[1]) < index), key=lambda b: int(b[5:]))
+        centre = (f.points.min(0) + f.points.max(0)) / 2
+        inside = {b for b, (lo, hi) in boxes.items() if np.all(centre > lo) and np.all(centre < hi)}
+        allowed = {bricks[own]} | {bricks[b] for b in inside}
+        assert len(bound[f.name]) == 1
+        if not bound[f.name] <= allowed:
+            wrong.append((f.name, own, *bound[f.name]))
+    # Measured: 74 of the 76 studs; the two that are not sit on the pelvis brick 6 mm behind
+    # the chest joint, where both link boxes reach them (docs/binding.md: small facesets at a
+    # joint go with the element whose core holds more of them).
+    studs = len(facesets) - len(bricks)
+    assert studs == 76 and len(wrong) <= 2, wrong
 
 
 def test_bvh_example(tmp_path: Path, capsys) -> None:

@@ -33,7 +33,7 @@ python "$REPO/examples/robotcop/robotcop.py" robotcop
 artbody render robotcop/robotcop.usda --time 6 --view three-quarter --size 480 \
     -o "$IMAGES/robotcop_animated.png"
 
-# legoDog.iv on the quadruped skeleton, in its trot (examples/legodog).
+# legoDog.iv on its quadruped skeleton, in its trot (examples/legodog).
 python "$REPO/examples/legodog/legodog.py" legodog
 artbody render legodog/legodog.usda --time 4 --view three-quarter --size 480 \
     -o "$IMAGES/legodog_trot.png"
