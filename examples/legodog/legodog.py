@@ -6,8 +6,8 @@ The dog is a toy, not an animal: it is 6.6 cm tall and 15 cm long, four layers o
 whose legs are single bricks lying flat under the body (front legs reaching forward, hind legs
 under the hips, the tail between them). The built-in ``quadruped`` template stands on long
 vertical legs, so calibrating it onto these bricks (eq. 3) would put its knees in mid-air;
-instead ``legodog_skeleton.json`` places nine joints on the bricks (measured from their
-boxes): pelvis and chest along the body, neck and head on the stacked head bricks, a tail, and
+instead ``legodog_skeleton.json`` places eight joints on the bricks (measured from their
+boxes): pelvis and chest along the body, the head on the two stacked head bricks, a tail, and
 one revolute joint per leg about the dog's lateral axis where the leg brick meets the body, as a
 Lego hinge would be. The trot rocks the diagonal legs together, half a cycle apart.
 
