@@ -172,6 +172,28 @@ def test_every_written_stage_validates(tmp_path: Path) -> None:
     assert [str(i) for i in validate(stage)] == []
 
 
+def test_narrower_limits_clamp_the_keys_too(tmp_path: Path) -> None:
+    # Found by the random sequences below: keys outside new limits came back when a later key
+    # re-baked the curve from them.
+    ed = _human(tmp_path)
+    ed.run("add-joint", parent="head", name="jaw", type="revolute", axis="Y", limits=[(-45, 45)])
+    ed.run("pose", joint="jaw", values=[41], time=2.5)
+    r = ed.run("set", joint="jaw", limits=[(-30, 30)])
+    assert r.data["clamped"] >= 1
+    ed.run("pose", joint="jaw", values=[5], time=10)
+    jaw = ed.body.joint("jaw")
+    from usd_artbody.animation.keys import read_keys
+
+    keys = read_keys(jaw)
+    assert keys.times.tolist() == [2.5, 10.0]
+    assert keys.values[:, 0].tolist() == [30.0, 5.0]
+    for t in (2.5, 4.0, 10.0):
+        assert -30 - 1e-4 <= jaw.dof_values(t)[0] <= 30 + 1e-4
+    np.testing.assert_allclose(jaw.dof_values(2.5), [30.0], atol=1e-4)
+    ed.stage.Save()
+    assert [str(i) for i in validate(Usd.Stage.Open(str(tmp_path / "h.usda")))] == []
+
+
 # -- random sequences: undo all gives the start, redo all gives the end -----------------------
 _TYPES = st.sampled_from(jt.JOINT_TYPES)
 _AXES = st.sampled_from(["X", "Y", "Z"])

@@ -14,6 +14,7 @@ from pxr import Gf, Sdf, UsdGeom, Vt
 
 from usd_artbody import joint_types as jt
 from usd_artbody import schema as S
+from usd_artbody.animation.keys import read_keys, write_keys
 from usd_artbody.authoring import clear_time_samples, set_attr
 from usd_artbody.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
 from usd_artbody.commands.registry import Param, Result, command
@@ -407,13 +408,23 @@ def _clamp_authored_pose(ctx, j: Joint) -> int:
     if lo.size == 0:
         return 0
     layer = ctx.layer
+    count = 0
+    keys = read_keys(j)
+    if len(keys) and keys.values.shape[1] == lo.size:
+        clipped = np.clip(keys.values, lo, hi)
+        n = int(np.sum(np.abs(clipped - keys.values) > 1e-6))
+        if n:
+            # The keys first: the curve is re-baked from them, so a later key cannot bring
+            # the old values back.
+            count += n
+            keys.values = clipped
+            write_keys(layer, j, keys)
     spec = layer.GetPrimAtPath(j.path)
     times: set[float] = set()
     for op in (TRANSLATE_OP, ORIENT_OP):
         a = spec.attributes.get(op) if spec else None
         if a is not None:
             times.update(layer.ListTimeSamplesForPath(a.path))
-    count = 0
     for t in [None, *sorted(times)]:
         v = j.dof_values(t)
         c = np.clip(v, lo, hi)
