@@ -252,3 +252,37 @@ def test_cli_refuses_and_allows(tmp_path: Path, human_stage: Path):
     assert run_cli("run", skel, script, "-o", tmp_path / "r.usda", "--allow-outside").code == 0
     for args in (("shell", skel), ("undo", skel), ("render", skel, "-o", tmp_path / "p.png")):
         _one_line_error(run_cli(*args), str(skel), "sublayer", "--allow-outside")
+
+
+@pytest.mark.parametrize("uri", ["http://example.invalid/x.usda", "file:///etc/x.usda"])
+def test_uris_are_refused(tmp_path: Path, uri: str):
+    main = tmp_path / "main.usda"
+    main.write_text(f'#usda 1.0\ndef Xform "A" (references = @{uri}@</X>) {{}}\n')
+    with pytest.raises(OutsideAssetError, match=rf"</A>: reference @{re.escape(uri)}@ is a URI"):
+        open_input_stage(main)
+
+
+def test_search_paths_resolving_outside_are_refused(tmp_path: Path):
+    """``@model.usda@`` is a search path: USD looks next to the layer, then along
+    PXR_AR_DEFAULT_SEARCH_PATH. Found outside, it is refused (the resolver reads that variable
+    once, so this runs in a fresh process)."""
+    import subprocess
+    import sys
+
+    (tmp_path / "in").mkdir()
+    (tmp_path / "lib").mkdir()
+    shutil.copy(SANDBOX / "outside.usda", tmp_path / "lib" / "model.usda")
+    main = tmp_path / "in" / "main.usda"
+    main.write_text('#usda 1.0\ndef "A" (references = @model.usda@</Secret>) {}\n')
+    code = (
+        "import sys\n"
+        "from usd_artbody.readers.usd_assets import OutsideAssetError, open_input_stage\n"
+        "try:\n    open_input_stage(sys.argv[1])\nexcept OutsideAssetError as e:\n    print(e)\n"
+    )
+    env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(tmp_path / "lib")}
+    r = subprocess.run(
+        [sys.executable, "-c", code, str(main)], env=env, capture_output=True, text=True
+    )
+    assert (
+        f"</A>: reference @model.usda@ leads outside {(tmp_path / 'in').resolve()}" in r.stdout
+    ), r

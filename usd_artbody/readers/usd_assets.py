@@ -22,6 +22,8 @@ What counts:
   when it reads their values);
 - inside a ``.usdz`` package, paths are package-relative and cannot leave the package: the
   package file itself is what must lie in the folder;
+- an asset path with a URI scheme (``http:``, ``file:``...) is refused: a resolver plugin could
+  fetch it from anywhere;
 - an asset path written as a variable expression (```"${VAR}/x.usda"```) cannot be checked
   without composing, and is refused unless outside paths are allowed.
 
@@ -34,6 +36,7 @@ in; a missing one is left to composition, which warns and carries on, as before.
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +44,9 @@ from pathlib import Path
 from pxr import Ar, Sdf, Tf, Usd
 
 from usd_artbody.errors import InputError
+
+_URI = re.compile(r"[A-Za-z][A-Za-z0-9+.-]+:")
+"""A scheme (``http:``, ``file:``, ``s3:``...): resolver plugins may fetch such paths anywhere."""
 
 
 class OutsideAssetError(InputError):
@@ -204,6 +210,14 @@ def _follow(
         raise OutsideAssetError(
             f"{arc.kind} @{arc.asset}@ is a variable expression, which cannot be checked "
             f"against {folder} before composing{via}; refused without --allow-outside",
+            where,
+            None,
+            _prim(arc),
+        )
+    if _URI.match(arc.asset):
+        raise OutsideAssetError(
+            f"{arc.kind} @{arc.asset}@ is a URI, not a file in {folder}{via}; "
+            "refused without --allow-outside",
             where,
             None,
             _prim(arc),
