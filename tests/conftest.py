@@ -46,3 +46,21 @@ def human_stage(tmp_path: Path) -> Path:
     r = run_cli("new", path)
     assert r.code == 0, r
     return path
+
+
+def write_mannequin(folder: Path, name: str = "mannequin.usda") -> Path:
+    """The demo's geometry (18 closed parts of a standing human, centimetres, Y up) as a USD
+    file in *folder*, as ``artbody demo`` writes it."""
+    from pxr import Sdf, Usd, UsdGeom
+
+    from usd_artbody.authoring import save_layer
+    from usd_artbody.mesh_authoring import author_facesets
+    from usd_artbody.sample_data import procedural_human
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    stage = Usd.Stage.Open(layer)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
+    author_facesets(stage, Sdf.Path("/Mannequin"), procedural_human())
+    stage.SetDefaultPrim(stage.GetPrimAtPath("/Mannequin"))
+    return save_layer(layer, folder / name)

@@ -102,8 +102,62 @@ def body_on_stage(
     for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond"):
         if src_layer.pseudoRoot.HasInfo(key):
             layer.pseudoRoot.SetInfo(key, src_layer.pseudoRoot.GetInfo(key))
-    flat = src.Flatten()
-    if not Sdf.CopySpec(flat, body.path, layer, body.path):
+    if not copy_body_specs(src, body.path, layer):
         raise InputError(f"cannot copy the body {body.path}", ref)
     layer.defaultPrim = body.path.name
     return Body.find(stage, body.path)
+
+
+def _single_layer(src: Usd.Stage, path: Sdf.Path) -> Sdf.Layer | None:
+    """The one layer that holds every spec of the prims at and below *path* at their own
+    paths (no other layer, no reference or sublayer opinion mixed in), or None."""
+    found: Sdf.Layer | None = None
+    for prim in Usd.PrimRange(src.GetPrimAtPath(path), Usd.PrimAllPrimsPredicate):
+        stack = prim.GetPrimStack()
+        if len(stack) != 1 or stack[0].path != prim.GetPath():
+            return None
+        layer = stack[0].layer
+        if found is None:
+            found = layer
+        elif layer != found:
+            return None
+    return found
+
+
+def copy_body_specs(src: Usd.Stage, path: Sdf.Path, layer: Sdf.Layer) -> bool:
+    """Copy the body at *path* on *src*, with everything below it, to *layer* at *path*.
+
+    The copy is faithful: attributes keep their variability (``uniform``), list ops stay list
+    ops (``prepend apiSchemas``). When one layer holds the whole body (every stage this package
+    writes), its specs are copied as they are (``Sdf.CopySpec``). A body composed from several
+    layers or arcs is flattened first; a flattened layer states ``apiSchemas`` as explicit
+    lists and gives attributes the variability of their schema's definition, so those are put
+    back from the composed stage: each prim's applied schemas as a prepended list, each
+    attribute's variability as its strongest opinion has it.
+    """
+    single = _single_layer(src, path)
+    if single is not None:
+        return bool(Sdf.CopySpec(single, path, layer, path))
+    variability: dict[Sdf.Path, object] = {}
+    schemas: dict[Sdf.Path, Sdf.TokenListOp] = {}
+    for prim in Usd.PrimRange(src.GetPrimAtPath(path), Usd.PrimAllPrimsPredicate):
+        applied = prim.GetMetadata("apiSchemas")
+        if applied is not None:
+            items = applied.ApplyOperations([])
+            schemas[prim.GetPath()] = Sdf.TokenListOp.Create(prependedItems=items)
+        for attr in prim.GetAuthoredAttributes():
+            stack = attr.GetPropertyStack()
+            if stack:
+                variability[attr.GetPath()] = stack[0].variability
+
+    def value(_type, field, _sl, src_path, _in_src, _dl, _dp, _in_dst):
+        if field == "variability" and src_path in variability:
+            return True, variability[src_path]
+        if field == "apiSchemas" and src_path in schemas:
+            return True, schemas[src_path]
+        return True
+
+    def children(*_args):
+        return True
+
+    return bool(Sdf.CopySpec(src.Flatten(), path, layer, path, value, children))
