@@ -409,8 +409,7 @@ def test_the_guide_runs_and_says_true(tmp_path: Path) -> None:
 
     # "Every stage the tool writes passes with zero errors."
     for path in sorted(tmp_path.glob("*.usda")):
-        if path.name != "empty.usda":  # printf's, not the tool's
-            assert validate(Usd.Stage.Open(str(path))) == [], path.name
+        assert validate(Usd.Stage.Open(str(path))) == [], path.name
     assert set(run.usdview_opened) == {"demo/mannequin.usda", "usdview.usda", "human.usda"}
 
 

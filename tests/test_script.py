@@ -165,6 +165,39 @@ def test_run_in_place_and_from_stdin(human_stage: Path, tmp_path: Path, monkeypa
     assert r.code == 1 and "missing.artbody: cannot read the script" in r.err, r
 
 
+def test_run_starts_from_a_stage_that_does_not_exist(tmp_path: Path) -> None:
+    """As the shell does: a missing STAGE is an empty stage; -o OUT or --in-place writes it, a
+    failing script writes nothing, and the journal starts at the script's first line."""
+    from tests.conftest import write_mannequin
+
+    geo = write_mannequin(tmp_path)
+    script = tmp_path / "s.artbody"
+    script.write_text(f"import {geo}\nnew-body --template human20\npose l_elbow -30\n")
+    out = tmp_path / "out.usda"
+    r = run_cli("run", tmp_path / "none.usda", script, "-o", out)
+    assert r.code == 0, r
+    assert "on a new stage (" in r.out and "none.usda did not exist" in r.out
+    assert not (tmp_path / "none.usda").exists()
+    r = run_cli("undo", out, "--list")
+    assert r.code == 0, r
+    assert [ln.split(None, 2)[2] for ln in r.out.splitlines()] == [
+        f"import {geo}",
+        "new-body --template human20",
+        "pose l_elbow -30",
+    ]
+    # --in-place creates STAGE itself, and gives the same file as -o.
+    fresh = tmp_path / "fresh.usda"
+    r = run_cli("run", fresh, script, "--in-place")
+    assert r.code == 0, r
+    assert fresh.read_text() == out.read_text()
+    assert not (tmp_path / "fresh.usda.bak").exists()
+    # The first failing line: nothing is written, not even the new stage.
+    script.write_text("new-body --template human20\nrename nobody x\n")
+    r = run_cli("run", tmp_path / "never.usda", script, "--in-place")
+    assert r.code == 1 and "s.artbody:line 2" in r.err, r
+    assert not list(tmp_path.glob("never*"))
+
+
 def test_record_replays_a_cli_session(human_stage: Path, tmp_path: Path) -> None:
     """--record on each CLI run gives a script that rebuilds the same stage with 'run'."""
     rec = tmp_path / "session.artbody"
@@ -199,10 +232,10 @@ def test_record_replays_a_cli_session(human_stage: Path, tmp_path: Path) -> None
     assert lines[0] == "new-body --template quadruped"
     assert lines[2] == "pose #3 -12.5 0 3 --time 2"
     assert lines[6:8] == ["undo", "redo"]
-    empty = tmp_path / "empty.usda"
-    empty.write_text("#usda 1.0\n")
-    replay = tmp_path / "replay.usda"
-    r = run_cli("run", empty, rec, "-o", replay, "--record", tmp_path / "again.artbody")
+    replay = tmp_path / "replay.usda"  # from a stage that does not exist: an empty one
+    r = run_cli(
+        "run", tmp_path / "new.usda", rec, "-o", replay, "--record", tmp_path / "again.artbody"
+    )
     assert r.code == 0, r
     assert replay.read_text() == stage.read_text()
     assert (tmp_path / "again.artbody").read_text() == rec.read_text()

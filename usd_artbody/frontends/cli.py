@@ -249,9 +249,11 @@ def _add_frontends(sub) -> None:
         "editing subcommands without STAGE and the output options (e.g. 'rename #2 spine2', "
         "'pose #3 15 0 0 --time 4'), shell quoting, '#' comments ('#5' is joint 5), 'undo' "
         "and 'redo' (which reach back into STAGE's journal). The script runs as one edit: "
-        "the first failing line stops it, names the line, and nothing is written.",
+        "the first failing line stops it, names the line, and nothing is written. A STAGE "
+        "that does not exist yet starts empty (for a script that begins with 'new-body' or "
+        "'import'); -o OUT or --in-place writes it.",
     )
-    p.add_argument("stage", metavar="STAGE", help="the stage to edit")
+    p.add_argument("stage", metavar="STAGE", help="the stage to edit (missing: an empty one)")
     p.add_argument("script", metavar="SCRIPT", help="the script file ('-': standard input)")
     _add_allow_outside(p)
     _add_output(p)
@@ -644,13 +646,20 @@ def cmd_run(args) -> int:
         text, source = sys.stdin.read(), "<stdin>"
     else:
         text, source = read_script(args.script), args.script
-    session = _open_session(args)
+    if Path(args.stage).exists():
+        session = _open_session(args)
+        start = ""
+    else:  # as the shell: a stage that does not exist yet starts empty ('new-body', 'import')
+        from usd_artbody.commands.journal_store import EditSession
+
+        session = EditSession.new(args.stage, journal=not args.no_journal)
+        start = f" on a new stage ({args.stage} did not exist)"
     results = run_script(session, text, source)
     out = _save(session, args)
     _record(args, [r.line for r in results])
     for r in results:
         print(f"{source}:line {r.number}: {r.message}")
-    print(f"{out}: ran {len(results)} line(s) of {source}")
+    print(f"{out}: ran {len(results)} line(s) of {source}{start}")
     return 0
 
 
