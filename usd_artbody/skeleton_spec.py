@@ -109,6 +109,53 @@ class SkeletonSpec:
                 length[i] = float(np.linalg.norm(tail - pos[i]))
         return pos, orient, length
 
+    # -- units and up axis --------------------------------------------------------------------
+    def converted(self, up_axis: str, meters_per_unit: float) -> SkeletonSpec:
+        """The same skeleton in a stage of *up_axis* and *meters_per_unit*: positions, tails,
+        link lengths and translation limits scaled by ``self.meters_per_unit /
+        meters_per_unit``; from Y up to Z up (or back) turned by 90 degrees about X, so +Y
+        goes to +Z and the front (+Z) to -Y, as a Y-up asset appears in a Z-up scene. Joint
+        frames turn with it; rotation limits stay (they are in the joints' own frames)."""
+        k = float(self.meters_per_unit) / float(meters_per_unit)
+        turn = np.eye(3)
+        if self.up_axis != up_axis:
+            turn = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # Y up -> Z up
+            if up_axis == "Y":
+                turn = turn.T
+        q_turn = matrix_to_quat(turn)
+
+        def place(v):
+            return None if v is None else tuple(float(x) for x in turn @ np.asarray(v) * k)
+
+        joints = []
+        for j in self.joints:
+            limits = j.limits
+            if limits is not None:
+                dofs = jt.dofs_of(j.type, j.axis)
+                limits = [
+                    (lo, hi) if d.rotational else (lo * k, hi * k)
+                    for d, (lo, hi) in zip(dofs, limits, strict=True)
+                ]
+            orient = None
+            if j.orient is not None:
+                orient = tuple(float(x) for x in quat_mul(q_turn, np.asarray(j.orient)))
+            joints.append(
+                JointSpec(
+                    j.name,
+                    j.parent,
+                    place(j.position),
+                    j.type,
+                    j.axis,
+                    j.rotation_order,
+                    limits,
+                    place(j.tail),
+                    orient,
+                    None if j.link_length is None else j.link_length * k,
+                )
+            )
+        forward = tuple(float(x) for x in turn @ np.asarray(self.forward))
+        return SkeletonSpec(self.name, joints, up_axis, float(meters_per_unit), forward)
+
     # -- JSON ----------------------------------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
         joints = []
@@ -298,14 +345,23 @@ def build_body(stage: Usd.Stage, spec: SkeletonSpec, name: str | None = None):  
 
     Joint ids are 1..n in the spec's order. *spec* must be valid (as :func:`from_json` makes it).
     """
-    from pxr import Sdf
-
-    from usd_artbody.authoring import set_attr
-    from usd_artbody.body import Body, author_joint
+    from usd_artbody.body import Body
 
     body = Body.create(
         stage, name or spec.name, up_axis=spec.up_axis, meters_per_unit=spec.meters_per_unit
     )
+    author_skeleton(body, spec)
+    return body
+
+
+def author_skeleton(body: Any, spec: SkeletonSpec) -> None:
+    """Author *spec*'s joints in *body*, which has none yet, on the stage's edit layer (positions
+    as the spec gives them: see :meth:`SkeletonSpec.converted` for other units)."""
+    from pxr import Sdf
+
+    from usd_artbody.authoring import set_attr
+    from usd_artbody.body import author_joint
+
     pos, orient, length = spec.rest_frames()
     index = {j.name: i for i, j in enumerate(spec.joints)}
     paths: list[Sdf.Path] = []
@@ -335,7 +391,6 @@ def build_body(stage: Usd.Stage, spec: SkeletonSpec, name: str | None = None):  
                 ro / np.linalg.norm(ro),
             )
         set_attr(layer, body.path, S.NEXT_JOINT_ID, Sdf.ValueTypeNames.Int, len(spec.joints) + 1)
-    return body
 
 
 def spec_from_body(body: Any, time: float | None = None) -> SkeletonSpec:

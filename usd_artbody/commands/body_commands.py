@@ -68,6 +68,10 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
         ),
     ],
     group="Joints",
+    description="create the articulated body on the stage, from a template or a skeleton file "
+    "(default: the template human20). On a stage whose body has no joints yet (the one "
+    "'import' made) the skeleton goes into that body, scaled and turned into the stage's "
+    "units and up axis",
 )
 def new_body(
     ctx,
@@ -79,6 +83,10 @@ def new_body(
     if template and from_file:
         raise CommandError("new-body: give --template or --from, not both")
     from usd_artbody.skeleton_sources import USD_EXT, body_on_stage, skeleton_spec_of
+
+    waiting = _jointless_body(ctx)
+    if waiting is not None:
+        return _joints_into(ctx, waiting, template, from_file, name, bool(allow_outside))
 
     usd = bool(from_file) and Path(from_file).suffix.lower() in USD_EXT
     spec = (
@@ -105,6 +113,59 @@ def new_body(
         n = len(spec.joints)
     return Result(
         f"created body {body.path} with {n} joints", {"body": str(body.path), "joints": n}
+    )
+
+
+def _jointless_body(ctx) -> Body | None:
+    """The stage's body when it has no joints yet (``import`` made it), else None."""
+    try:
+        body = ctx.body
+    except StageError:
+        return None
+    return None if body.top_joints() else body
+
+
+def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> Result:
+    """new-body on a stage whose body has no joints yet (the geometry came first): the
+    skeleton goes into that body, in the stage's units and up axis."""
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.skeleton_sources import skeleton_spec_of
+    from usd_artbody.skeleton_spec import author_skeleton, spec_from_body
+
+    if name and name != body.name:
+        raise CommandError(
+            f"new-body: the stage's body {body.path} has no joints yet, so the skeleton goes "
+            f"into it; --name {name} cannot rename it"
+        )
+    spec = skeleton_spec_of(from_file, allow_outside) if from_file else None
+    if from_file and spec is None:  # a body stage: its joints
+        spec = spec_from_body(Body.find(open_stage(from_file, allow_outside=allow_outside)))
+    if spec is None:
+        spec = load_template(template or "human20")
+    up = "Z" if UsdGeom.GetStageUpAxis(ctx.stage) == UsdGeom.Tokens.z else "Y"
+    mpu = float(UsdGeom.GetStageMetersPerUnit(ctx.stage))
+    scale = spec.meters_per_unit / mpu
+    turned = spec.up_axis != up
+    spec = spec.converted(up, mpu)
+    ctx.touch(body.path)
+    for j in spec.joints:
+        if j.parent is None:
+            path = body.path.AppendChild(j.name)
+            if ctx.stage.GetPrimAtPath(path):
+                raise CommandError(f"new-body: {path} already exists (joint {j.name!r})")
+            ctx.touch(path, deep=True)
+    author_skeleton(body, spec)
+    notes = []
+    if scale != 1:
+        notes.append(f"scaled by {scale:g} into the stage's {mpu:g} m/unit")
+    if turned:
+        notes.append(f"turned {spec.up_axis} up")
+    if from_file and from_file.lower().endswith(".bvh"):
+        notes.append("the skeleton only: 'motion FILE.bvh' puts its motion on")
+    n = len(spec.joints)
+    return Result(
+        f"created {n} joints in body {body.path}" + (f" ({'; '.join(notes)})" if notes else ""),
+        {"body": str(body.path), "joints": n},
     )
 
 

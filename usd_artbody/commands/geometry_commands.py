@@ -29,11 +29,15 @@ GEOM = "Geom"
             metavar="GEOMETRY",
         ),
         Param("name", "name", "body prim name when the stage has no body (default: file name)"),
-        Param("meters_per_unit", "float", "stage metersPerUnit when creating the body (default 1)"),
+        Param(
+            "meters_per_unit",
+            "float",
+            "stage metersPerUnit when creating the body (default: a USD file's own, else 1)",
+        ),
         Param(
             "up_axis",
             "choice",
-            "stage up axis when creating the body (default Y, as Inventor)",
+            "stage up axis when creating the body (default: a USD file's own, else Y, as Inventor)",
             choices=("Y", "Z"),
         ),
         Param(
@@ -66,8 +70,12 @@ def import_geometry(
         body_name = name or Tf.MakeValidIdentifier(Path(geometry).stem.capitalize() or "Body")
         ctx.touch(Sdf.Path.absoluteRootPath)
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
+        own_up, own_mpu = _usd_units(geometry)
         body = Body.create(
-            ctx.stage, body_name, up_axis=up_axis or "Y", meters_per_unit=meters_per_unit or 1.0
+            ctx.stage,
+            body_name,
+            up_axis=up_axis or own_up or "Y",
+            meters_per_unit=meters_per_unit or own_mpu or 1.0,
         )
     else:
         ctx.touch(body.path)
@@ -89,3 +97,19 @@ def import_geometry(
         f"{what}imported {len(paths)} facesets ({tris} triangles) from {geometry}",
         {"facesets": len(paths), "triangles": tris, "paths": [str(p) for p in paths]},
     )
+
+
+def _usd_units(geometry: str) -> tuple[str | None, float | None]:
+    """The up axis and metersPerUnit a USD geometry file states in its root layer (None for
+    what it does not state, and for other formats, which carry no units)."""
+    from usd_artbody.readers.geometry import USD
+
+    if Path(geometry).suffix.lower() not in USD:
+        return None, None
+    layer = Sdf.Layer.FindOrOpen(str(geometry))
+    if layer is None:
+        return None, None
+    root = layer.pseudoRoot
+    up = str(root.GetInfo("upAxis")) if root.HasInfo("upAxis") else None
+    mpu = float(root.GetInfo("metersPerUnit")) if root.HasInfo("metersPerUnit") else None
+    return (up if up in ("Y", "Z") else None), (mpu if mpu and mpu > 0 else None)

@@ -228,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
 
     for cmd in registry.all_commands():
-        if cmd.name in ("new-body", "import", "bind"):
+        if cmd.name in ("import", "bind"):
             continue
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
         p.add_argument("stage", metavar="STAGE", help="the stage to edit")
