@@ -5,17 +5,22 @@ no copy either. ``bind-report`` is a dry run: no stage, no journal. Real stages 
 
 from __future__ import annotations
 
+import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Sdf, Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom, Vt
 
+from tests import usdview_standin
 from tests.conftest import run_cli
 from usd_artbody import schema as S
 from usd_artbody.authoring import has_api, save_layer
 from usd_artbody.body import Body
+from usd_artbody.commands import Editor
+from usd_artbody.frontends.shell import Shell
 from usd_artbody.mesh_authoring import author_facesets
 from usd_artbody.rotations import matrix_to_quat, quat_mul
 from usd_artbody.sample_data import procedural_human
@@ -71,6 +76,179 @@ def _check_bound(stage: Usd.Stage, geo: Path, source: str) -> None:
         assert sorted(got) == list(range(count)), mesh.GetPath()
     assert not faces
     assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(0.01)
+
+
+def test_one_stage_in_every_front_end(tmp_path: Path, monkeypatch) -> None:
+    """import, new-body, bind: the same file through Python, the CLI, a script, the shell and
+    usdview, and what binding the file onto a new stage gives."""
+    monkeypatch.chdir(tmp_path)  # relative paths, as a user types them
+    geo = _mannequin(tmp_path)
+    lines = [ln.format(geo="mannequin.usda", report="report.txt") for ln in LINES]
+    # Python
+    ed = Editor(Usd.Stage.CreateNew("api.usda"))
+    ed.run("import", geometry="mannequin.usda")
+    r = ed.run("new-body", template="human20")
+    assert r.message == "created 20 joints in body /Mannequin (scaled by 100 into the stage's " + (
+        "0.01 m/unit)"
+    )
+    r = ed.run("bind", report_text="report.txt")
+    assert r.message.startswith("bound 18 facesets under /Mannequin/Geom to 20 joints")
+    assert len(r.data["replaced"]) == 18
+    ed.stage.Save()
+    # The CLI, one run per step, on one stage
+    assert run_cli("import", "mannequin.usda", "-o", "cli.usda").code == 0
+    r = run_cli("new-body", "cli.usda", "--template", "human20", "--in-place")
+    assert r.code == 0, r
+    r = run_cli("bind", "cli.usda", "--report-text", "report.txt", "--in-place", "--no-backup")
+    assert r.code == 0 and "in their place" in r.out, r
+    r = run_cli("undo", "cli.usda", "--list")
+    assert [ln.split(None, 2)[2] for ln in r.out.splitlines()] == lines
+    # A script from a stage that does not exist yet
+    (tmp_path / "s.artbody").write_text("\n".join(lines) + "\n")
+    assert run_cli("run", "script.usda", "s.artbody", "--in-place").code == 0
+    # The shell
+    out, err = io.StringIO(), io.StringIO()
+    typed = io.StringIO("\n".join([*lines, "save"]) + "\n")
+    assert Shell("shell.usda", stdin=typed, stdout=out, stderr=err).run() == 0, err.getvalue()
+    # usdview, through the ArtBody menu of the stand-in host
+    Sdf.Layer.CreateNew(str(tmp_path / "usdview.usda")).Save()
+    host = usdview_standin.host()(tmp_path / "usdview.usda")
+    from usd_artbody.frontends.usdview import prompt
+
+    try:
+        for item, values in (
+            (("Binding", "Import Geometry..."), {"geometry": "mannequin.usda"}),
+            (("Joints", "New Body..."), {"template": "human20"}),
+            (("Binding", "Bind Geometry..."), {"report_text": "report.txt"}),
+            (("Save",), {}),
+        ):
+            seen = []
+
+            def answer(title, fields, values=values, seen=seen):
+                seen.append(fields)
+                return values
+
+            prompt.set_prompt(answer)
+            host.trigger("ArtBody", *item)
+            assert "error" not in host.api.status[-1], (item, host.api.status[-1])
+            if item[-1] == "Bind Geometry...":
+                (fields,) = seen
+                assert not next(f for f in fields if f.name == "geometry").required
+    finally:
+        prompt.set_prompt(None)
+    text = Path("api.usda").read_text()
+    for name in ("cli", "script", "shell", "usdview"):
+        assert Path(f"{name}.usda").read_text() == text, name
+    _check_bound(Usd.Stage.Open("api.usda"), geo, "mannequin.usda")
+    assert "== overlapping test ==" in Path("report.txt").read_text()
+    # The same pieces, at the same places, as binding the file onto a new stage.
+    r = run_cli("bind", "mannequin.usda", "--skeleton", "human20", "-o", "file.usda")
+    assert r.code == 0, r
+    a, b = Usd.Stage.Open("api.usda"), Usd.Stage.Open("file.usda")
+    cache_a, cache_b = UsdGeom.XformCache(), UsdGeom.XformCache()
+    pieces_b = {str(p.GetPath()).split("/", 2)[2]: p for p in _gprims(b)}
+    assert len(pieces_b) == len(_gprims(a)) == 22
+    for prim in _gprims(a):
+        other = pieces_b[str(prim.GetPath()).split("/", 2)[2]]
+        pa = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get())
+        pb = np.array(UsdGeom.Mesh(other).GetPointsAttr().Get())
+        wa = pa @ np.array(cache_a.GetLocalToWorldTransform(prim))[:3, :3]
+        wb = pb @ np.array(cache_b.GetLocalToWorldTransform(other))[:3, :3]
+        wa += np.array(cache_a.GetLocalToWorldTransform(prim))[3, :3]
+        wb += np.array(cache_b.GetLocalToWorldTransform(other))[3, :3]
+        np.testing.assert_allclose(wa, wb, atol=1e-3)
+        for attr in (S.SOURCE_FACESET, S.SOURCE_FACE_INDICES):
+            assert list(np.atleast_1d(prim.GetAttribute(attr).Get())) == list(
+                np.atleast_1d(other.GetAttribute(attr).Get())
+            )
+
+
+def test_undo_brings_the_imported_meshes_back(tmp_path: Path) -> None:
+    geo = _mannequin(tmp_path)
+    stage = tmp_path / "s.usda"
+    assert run_cli("import", geo, "-o", stage).code == 0
+    assert run_cli("new-body", stage, "--template", "human20", "--in-place").code == 0
+    before = stage.read_text()
+    r = run_cli("bind", stage, "-o", tmp_path / "bound.usda")
+    assert r.code == 0, r
+    r = run_cli("undo", tmp_path / "bound.usda")
+    assert r.code == 0 and "undid bind" in r.out, r
+    assert (tmp_path / "bound.usda").read_text() == before
+
+
+def test_pieces_trace_through_the_imported_meshes_to_the_source(tmp_path: Path) -> None:
+    """The imported mesh's own artbody:sourceFaceIndices are composed with the binding's:
+    a Geom mesh whose faces are the source's in another order gives pieces that name the
+    source's faces, not the mesh's."""
+    geo = _mannequin(tmp_path)
+    stage_path = tmp_path / "s.usda"
+    assert run_cli("import", geo, "-o", stage_path).code == 0
+    stage = Usd.Stage.Open(str(stage_path))
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/Mannequin/Geom/l_thigh"))
+    counts = np.array(mesh.GetFaceVertexCountsAttr().Get())
+    indices = np.array(mesh.GetFaceVertexIndicesAttr().Get())
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    order = np.arange(len(counts))[::-1]  # the mesh holds the source's faces reversed
+    mesh.GetFaceVertexCountsAttr().Set(Vt.IntArray(counts[order].tolist()))
+    flipped = np.concatenate([indices[starts[f] : starts[f] + counts[f]] for f in order])
+    mesh.GetFaceVertexIndicesAttr().Set(Vt.IntArray(flipped.tolist()))
+    mesh.GetPrim().GetAttribute(S.SOURCE_FACE_INDICES).Set(Vt.IntArray(order.tolist()))
+    # ... and a mesh drawn by hand, with no provenance: its own source.
+    hand = UsdGeom.Mesh.Define(stage, "/Mannequin/Geom/Patch")
+    hand.CreatePointsAttr([(-5, 100, 8), (5, 100, 8), (0, 110, 8)])
+    hand.CreateFaceVertexCountsAttr([3])
+    hand.CreateFaceVertexIndicesAttr([0, 1, 2])
+    stage.GetRootLayer().Save()
+    ed = Editor(stage)
+    ed.run("new-body", template="human20")
+    ed.run("bind")
+    thigh = [p for p in _gprims(stage) if p.GetAttribute(S.SOURCE_FACESET).Get() == "l_thigh"]
+    source_stage = Usd.Stage.Open(str(geo))
+    src = source_stage.GetPrimAtPath("/Mannequin/l_thigh")
+    src_counts = np.array(UsdGeom.Mesh(src).GetFaceVertexCountsAttr().Get())
+    src_idx = np.array(UsdGeom.Mesh(src).GetFaceVertexIndicesAttr().Get())
+    src_starts = np.concatenate(([0], np.cumsum(src_counts)[:-1]))
+    src_points = np.array(UsdGeom.Mesh(src).GetPointsAttr().Get())
+    cache = UsdGeom.XformCache()
+    seen = []
+    for prim in thigh:
+        m = np.array(cache.GetLocalToWorldTransform(prim))
+        pts = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get()) @ m[:3, :3] + m[3, :3]
+        c = np.array(UsdGeom.Mesh(prim).GetFaceVertexCountsAttr().Get())
+        ix = np.array(UsdGeom.Mesh(prim).GetFaceVertexIndicesAttr().Get())
+        st = np.concatenate(([0], np.cumsum(c)[:-1]))
+        for k, f in enumerate(prim.GetAttribute(S.SOURCE_FACE_INDICES).Get()):
+            here = pts[ix[st[k] : st[k] + c[k]]].mean(axis=0)
+            there = src_points[src_idx[src_starts[f] : src_starts[f] + src_counts[f]]].mean(0)
+            np.testing.assert_allclose(here, there, atol=1e-3)  # source face f, no other
+            seen.append(int(f))
+    assert sorted(seen) == list(range(len(src_counts)))
+    (patch,) = [p for p in _gprims(stage) if p.GetAttribute(S.SOURCE_FACESET).Get() == "Patch"]
+    assert patch.GetAttribute(S.SOURCE_FILE).Get() == str(stage_path)
+    assert list(patch.GetAttribute(S.SOURCE_FACE_INDICES).Get()) == [0]
+    assert validate(stage) == []
+
+
+def test_bind_geometry_replaces_the_copy_imported_from_that_file(tmp_path: Path) -> None:
+    """Decided: bind GEOMETRY reads the file, and the meshes 'import' read from that same file
+    go (the pieces replace them); meshes imported from another file stay under Geom."""
+    geo = _mannequin(tmp_path)
+    other = tmp_path / "tetra.off"
+    other.write_text("OFF\n4 4 0\n0 0 300\n10 0 300\n0 10 300\n0 0 310\n"
+                     "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n")  # fmt: skip
+    script = tmp_path / "s.artbody"
+    script.write_text(f"import {geo}\nimport {other}\nnew-body --template human20\n")
+    stage_path = tmp_path / "s.usda"
+    assert run_cli("run", stage_path, script, "--in-place").code == 0
+    r = run_cli("bind", stage_path, Path(os.path.relpath(geo)), "-o", tmp_path / "out.usda")
+    assert r.code == 0, r
+    assert "they replace the 18 mesh(es) imported from it under /Mannequin/Geom" in r.out
+    stage = Usd.Stage.Open(str(tmp_path / "out.usda"))
+    geom = stage.GetPrimAtPath("/Mannequin/Geom")
+    assert [c.GetName() for c in geom.GetChildren()] == ["tetra"]  # the other file's mesh stays
+    pieces = [p for p in _gprims(stage) if has_api(p.GetParent(), S.JOINT_API)]
+    assert len(pieces) == 22
+    assert validate(stage) == []
 
 
 def test_new_body_goes_into_the_imported_body_in_its_units(tmp_path: Path) -> None:

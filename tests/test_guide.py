@@ -377,16 +377,23 @@ def test_the_guide_runs_and_says_true(tmp_path: Path) -> None:
         np.testing.assert_allclose(end, [35, 155, 195], atol=1e-3, err_msg=name)
         assert np.linalg.norm(_link_end(stage, "l_wrist", 72) - end) > 20  # it moved there
         assert (stage.GetStartTimeCode(), stage.GetEndTimeCode()) == (0, 84)
-    # The front ends that edit one stage give the same file; the CLI the same body.
+    # Every front end did import, new-body, bind on one stage: the same file, byte for byte,
+    # no imported mesh left, every piece tracing back to the mannequin's faces.
     text = (tmp_path / "script.usda").read_text()
-    for name in ("api", "shell", "usdview"):
+    for name in ("api", "cli", "shell", "usdview"):
         assert (tmp_path / f"{name}.usda").read_text() == text, name
-    paths = [[str(p.GetPath()) for p in _pieces(s)] for s in (results["cli"], results["script"])]
-    assert paths[0] == paths[1]
-    for t in (0, 40, 84):
-        for joint in ("pelvis", "head", "r_wrist", "l_toe"):
-            a, b = (_link_end(results[n], joint, t) for n in ("cli", "script"))
-            np.testing.assert_allclose(a, b, atol=1e-4, err_msg=f"{joint} at {t}")
+    stage = results["script"]
+    assert not stage.GetPrimAtPath("/Mannequin/Geom")
+    faces: dict[str, list[int]] = {}
+    for prim in _pieces(stage):
+        assert prim.GetAttribute("artbody:sourceFile").Get() == "demo/mannequin.usda"
+        name = prim.GetAttribute("artbody:sourceFaceset").Get()
+        faces.setdefault(name, []).extend(prim.GetAttribute("artbody:sourceFaceIndices").Get())
+    geo = Usd.Stage.Open(str(tmp_path / "demo" / "mannequin.usda"))
+    for mesh in (UsdGeom.Mesh(p) for p in geo.Traverse() if p.IsA(UsdGeom.Mesh)):
+        count = len(mesh.GetFaceVertexCountsAttr().Get())
+        assert sorted(faces.pop(mesh.GetPrim().GetName())) == list(range(count))
+    assert not faces
     # usdview's Save wrote the undo journal: the CLI takes back usdview's last edit.
     r = run_cli("undo", tmp_path / "usdview.usda", "-o", tmp_path / "undone.usda")
     assert r.code == 0 and "undid time-range 0 84" in r.out, r
@@ -403,14 +410,16 @@ def test_the_guide_runs_and_says_true(tmp_path: Path) -> None:
     samples = elbow.prim.GetAttribute("xformOp:orient").GetTimeSamples()
     assert {0.0, 12.0, 24.0} <= set(samples) and max(samples) == 24  # cubic spans: baked
     assert elbow.dof_values(12) == pytest.approx([-100.0], abs=1e-4)
-    geom = Usd.Stage.Open(str(tmp_path / "robotcop_geom.usda"))
-    assert UsdGeom.GetStageUpAxis(geom) == "Z"
-    assert len([p for p in geom.Traverse() if p.IsA(UsdGeom.Mesh)]) == 90
+    assert UsdGeom.GetStageUpAxis(stage) == "Z"
+    assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(0.001)
+    assert not stage.GetPrimAtPath("/Robotcop/Geom")  # the imported meshes, bound in place
+    sources = {p.GetAttribute("artbody:sourceFile").Get() for p in _pieces(stage)}
+    assert sources == {str(ROBOTCOP)}
 
     # "Every stage the tool writes passes with zero errors."
     for path in sorted(tmp_path.glob("*.usda")):
         assert validate(Usd.Stage.Open(str(path))) == [], path.name
-    assert set(run.usdview_opened) == {"demo/mannequin.usda", "usdview.usda", "human.usda"}
+    assert set(run.usdview_opened) == {"usdview.usda", "human.usda"}
 
 
 def test_pictures_are_small_pngs_that_regenerate_sh_makes() -> None:

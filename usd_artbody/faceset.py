@@ -57,6 +57,10 @@ class FaceSet:
         mesh.
     colors_interpolation
         Interpolation of ``colors``, in the same vocabulary as ``normals_interpolation``.
+    source_faces
+        (F,) int32: for a mesh read back from a stage that recorded it (``artbody import``),
+        the index of each face in the faceset of ``source_file`` it came from; None when face
+        ``i`` is source face ``i``.
     """
 
     name: str
@@ -73,6 +77,7 @@ class FaceSet:
     primitive: dict[str, Any] | None = None
     colors: np.ndarray | None = field(default=None)
     colors_interpolation: str | None = None
+    source_faces: np.ndarray | None = field(default=None)
 
     def __post_init__(self) -> None:
         self.points = np.asarray(self.points, dtype=np.float64).reshape(-1, 3)
@@ -102,6 +107,13 @@ class FaceSet:
         self.colors, self.colors_interpolation = self._check_primvar(
             "colors", self.colors, self.colors_interpolation
         )
+        if self.source_faces is not None:
+            self.source_faces = np.asarray(self.source_faces, dtype=np.int32).ravel()
+            if len(self.source_faces) != len(self.face_vertex_counts):
+                raise ValueError(
+                    f"FaceSet {self.name!r}: {len(self.source_faces)} source face indices for "
+                    f"{len(self.face_vertex_counts)} faces"
+                )
 
     def _check_primvar(
         self, what: str, values: np.ndarray | None, interpolation: str | None

@@ -3,7 +3,8 @@ colour, a bound UsdPreviewSurface material, normals, orientation, extent and pro
 
 Used by ``artbody import`` (geometry under ``/<Body>/Geom``) and by binding (pieces under
 their joints, points in the joint's frame). Arrays go to USD in one call each (``Vt.*Array.
-FromNumpy``).
+FromNumpy``). :func:`read_facesets` reads what ``import`` wrote back, with its provenance, for
+``bind`` without a GEOMETRY file.
 """
 
 from __future__ import annotations
@@ -65,13 +66,18 @@ def record_source(
     case: str = "unbound",
     bind_flag: int = 0,
 ) -> None:
-    """Apply ArtSkinAPI and author the faceset's provenance on *prim*."""
+    """Apply ArtSkinAPI and author the faceset's provenance on *prim*: its source file,
+    faceset and node, and the source index of each face (*face_indices*: the prim's faces among
+    the faceset's, all of them when None; mapped through ``fs.source_faces`` when the faceset
+    was itself read back from a stage)."""
     prim.ApplyAPI(S.SKIN_API)
     vt = Sdf.ValueTypeNames
     prim.CreateAttribute(S.SOURCE_FILE, vt.String, False).Set(str(fs.source_file))
     prim.CreateAttribute(S.SOURCE_FACESET, vt.String, False).Set(fs.name)
     prim.CreateAttribute(S.SOURCE_NODE, vt.String, False).Set(fs.node_path)
-    idx = np.arange(fs.face_count) if face_indices is None else face_indices
+    idx = np.arange(fs.face_count) if face_indices is None else np.asarray(face_indices)
+    if fs.source_faces is not None:
+        idx = fs.source_faces[idx]
     prim.CreateAttribute(S.SOURCE_FACE_INDICES, vt.IntArray, False).Set(
         Vt.IntArray.FromNumpy(np.ascontiguousarray(idx, dtype=np.int32))
     )
@@ -196,3 +202,48 @@ def author_facesets(
         record_source(prim, fs)
         paths.append(path)
     return paths
+
+
+def read_facesets(stage: Usd.Stage, parent: Sdf.Path) -> list[tuple[Sdf.Path, FaceSet]]:
+    """The facesets below *parent* (a body's ``Geom``, as :func:`author_facesets` wrote them),
+    each with the path of its prim, in prim order.
+
+    Every Mesh and implicit Cube/Sphere/Cylinder/Cone prim below *parent* (active, defined)
+    is one FaceSet in world space (:func:`~usd_artbody.readers.usd_meshes.read_prim_facesets`:
+    its GeomSubsets do not split it), with its colour, normals and orientation. Its provenance
+    is the prim's ArtSkinAPI one when it has it: the faceset's name, source file and node are
+    the ``artbody:sourceFaceset``, ``sourceFile`` and ``sourceNode`` of the prim, and
+    ``source_faces`` its ``artbody:sourceFaceIndices``, so pieces bound from it point at the
+    original file's faces. (An implicit prim is tessellated here as USD defines it, which is
+    not the tessellation the source file gave: its face indices are then kept only if their
+    count matches.) A prim without provenance is its own source: the stage's file, the prim's
+    name and path.
+    """
+    from usd_artbody.authoring import has_api
+    from usd_artbody.readers.usd_meshes import read_prim_facesets
+
+    root = stage.GetPrimAtPath(parent)
+    if not root:
+        return []
+    out = []
+    for prim in Usd.PrimRange(root):
+        if not prim.IsA(UsdGeom.Gprim):
+            continue
+        found = read_prim_facesets(stage, prim)
+        if not found:
+            continue
+        (fs,) = found
+        if has_api(prim, S.SKIN_API):
+            fs.name = _authored(prim, S.SOURCE_FACESET) or fs.name
+            fs.source_file = _authored(prim, S.SOURCE_FILE) or fs.source_file
+            fs.node_path = _authored(prim, S.SOURCE_NODE) or fs.node_path
+            faces = _authored(prim, S.SOURCE_FACE_INDICES)
+            if faces is not None and len(faces) == fs.face_count:
+                fs.source_faces = np.asarray(faces, dtype=np.int32)
+        out.append((prim.GetPath(), fs))
+    return out
+
+
+def _authored(prim: Usd.Prim, name: str):
+    attr = prim.GetAttribute(name)
+    return attr.Get() if attr and attr.HasAuthoredValue() else None

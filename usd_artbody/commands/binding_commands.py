@@ -1,18 +1,32 @@
 """The binding commands: ``bind`` (undoable: it rewrites the body) and ``bind-report`` (a
-dry run that only reports)."""
+dry run that only reports).
+
+The geometry bound is a GEOMETRY file, or with none the meshes ``import`` put under the body's
+``Geom`` scope (the paper's workflow on one stage: load the geometry, define the joints over
+it, bind). The meshes bound from ``Geom`` are replaced by the bound pieces; so are the meshes
+there that ``import`` read from the GEOMETRY file given (their ``artbody:sourceFile`` is that
+file), so an imported copy never stays beside the pieces. Meshes under ``Geom`` from other
+files stay.
+"""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
+from pxr import Sdf, Usd, UsdGeom
+
+from usd_artbody import schema as S
 from usd_artbody.authoring import atomic_output
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.report import dumps
 from usd_artbody.binding.report import report_text as render_report
 from usd_artbody.binding.stage_writer import write_binding
+from usd_artbody.commands.geometry_commands import GEOM
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.mesh_authoring import read_facesets
 from usd_artbody.readers.geometry import load_geometry
 from usd_artbody.rig import Rig
 
@@ -20,9 +34,9 @@ _PARAMS = [
     Param(
         "geometry",
         "path",
-        "the geometry to bind (any format 'import' reads)",
+        "the geometry file to bind (any format 'import' reads); omitted: the meshes 'import' "
+        "put under the body's Geom",
         positional=True,
-        required=True,
         metavar="GEOMETRY",
     ),
     Param(
@@ -55,14 +69,15 @@ _PARAMS = [
     Param(
         "allow_outside",
         "bool",
-        "let the geometry's (and bind's --skeleton file's) USD arcs and Inventor File nodes "
-        "reach outside their folder",
+        "let the input files' USD arcs (sublayers, references, payloads, clips) and Inventor "
+        "File nodes reach outside their folder",
     ),
 ]
 
 
 def _run(
     ctx,
+    what,
     geometry,
     mode,
     calibrate,
@@ -73,15 +88,29 @@ def _run(
     report_picture=None,
     allow_outside=False,
 ):
+    """Bind (without writing): the body, the result, the options and the Geom prims the
+    pieces replace."""
     options = BindOptions(
         mode=mode or "general",
         calibration="none" if no_calibrate else (calibrate or "axis"),
         thickness=0.25 if thickness is None else float(thickness),
     )
     if options.thickness <= 0:
-        raise ArtBodyError("bind: --thickness must be > 0")
-    facesets = load_geometry(geometry, allow_outside=bool(allow_outside))
+        raise ArtBodyError(f"{what}: --thickness must be > 0")
+    facesets = load_geometry(geometry, allow_outside=bool(allow_outside)) if geometry else None
     body = ctx.body
+    geom = body.path.AppendChild(GEOM)
+    if facesets is not None:
+        replaced = imported_from(ctx.stage, geom, geometry)
+    else:
+        found = read_facesets(ctx.stage, geom)
+        if not found:
+            raise ArtBodyError(
+                f"{what}: no GEOMETRY given and no geometry under {geom} to bind (put it there "
+                "with 'import GEOMETRY', or give GEOMETRY)"
+            )
+        replaced = [path for path, _ in found]
+        facesets = [fs for _, fs in found]
     rig = Rig.from_body(body)
     result = bind_facesets(facesets, skeleton_array(rig), options)
     for path, text in (
@@ -95,15 +124,59 @@ def _run(
         from usd_artbody.render import render_candidate_table
 
         render_candidate_table(result.table, report_picture)
-    return body, result, options
+    return body, result, options, replaced
+
+
+def imported_from(stage, geom: Sdf.Path, geometry: str) -> list[Sdf.Path]:
+    """The gprims under *geom* that ``import`` read from the file *geometry* (their
+    ``artbody:sourceFile`` is the same file)."""
+    root = stage.GetPrimAtPath(geom)
+    if not root:
+        return []
+    out = []
+    for prim in Usd.PrimRange(root):
+        attr = prim.GetAttribute(S.SOURCE_FILE) if prim.IsA(UsdGeom.Gprim) else None
+        source = attr.Get() if attr and attr.HasAuthoredValue() else None
+        if source and _same_file(source, geometry):
+            out.append(prim.GetPath())
+    return out
+
+
+def _same_file(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return False
+
+
+def _remove(ctx, paths: list[Sdf.Path], geom: Sdf.Path) -> None:
+    """Remove the replaced prims from the edit layer (a prim other layers still define is
+    deactivated there instead), then the scopes under and at *geom* left empty."""
+    layer, stage = ctx.layer, ctx.stage
+    for path in paths:
+        parent = layer.GetPrimAtPath(path.GetParentPath())
+        if parent is not None and path.name in parent.nameChildren:
+            del parent.nameChildren[path.name]
+        prim = stage.GetPrimAtPath(path)
+        if prim:
+            prim.SetActive(False)
+    for start in sorted({p.GetParentPath() for p in paths}, key=lambda p: -p.pathElementCount):
+        path = start
+        while path.HasPrefix(geom):
+            spec = layer.GetPrimAtPath(path)
+            prim = stage.GetPrimAtPath(path)
+            if spec is None or spec.nameChildren or spec.properties:
+                break
+            if prim and prim.GetAllChildren():
+                break
+            del layer.GetPrimAtPath(path.GetParentPath()).nameChildren[path.name]
+            path = path.GetParentPath()
 
 
 def _adopt_units(ctx, geometry, result) -> None:
     """A skeleton calibrated onto a USD geometry stage now lives in that stage's units: take
     its metersPerUnit (other formats carry no units). Read from the root layer's metadata,
     where stage metadata lives, so the geometry is not composed a second time."""
-    from pxr import Sdf, UsdGeom
-
     if result.calibration.mode == "none" or Path(geometry).suffix.lower() not in (
         ".usd",
         ".usda",
@@ -118,12 +191,22 @@ def _adopt_units(ctx, geometry, result) -> None:
     UsdGeom.SetStageMetersPerUnit(ctx.stage, float(layer.pseudoRoot.GetInfo("metersPerUnit")))
 
 
-def _summary(result, geometry) -> str:
+def _summary(result, geometry, replaced) -> str:
     c = result.case_counts()
+    if geometry:
+        source = f"from {geometry}"
+        tail = (
+            f"; they replace the {len(replaced)} mesh(es) imported from it under "
+            f"{replaced[0].GetParentPath()}"
+            if replaced
+            else ""
+        )
+    else:
+        source, tail = f"under {replaced[0].GetParentPath()}", " in their place"
     return (
-        f"bound {len(result.facesets)} facesets from {geometry} to {result.skeleton.count} "
-        f"joints: {len(result.pieces)} pieces (case 1: {c['one-to-one']}, case 2: "
-        f"{c['many-to-one']}, case 3 split: {c['split']})"
+        f"bound {len(result.facesets)} facesets {source} to {result.skeleton.count} joints: "
+        f"{len(result.pieces)} pieces (case 1: {c['one-to-one']}, case 2: {c['many-to-one']}, "
+        f"case 3 split: {c['split']}){tail}"
     )
 
 
@@ -146,8 +229,9 @@ def bind(
     report_picture,
     allow_outside=False,
 ) -> Result:
-    body, result, _ = _run(
+    body, result, _, replaced = _run(
         ctx,
+        "bind",
         geometry,
         mode,
         calibrate,
@@ -160,15 +244,19 @@ def bind(
     )
     ctx.touch(body.path, deep=True)
     paths = write_binding(ctx.stage, body, result, keep_primitives=bool(keep_primitives))
-    _adopt_units(ctx, geometry, result)
+    geom = body.path.AppendChild(GEOM)
+    _remove(ctx, replaced, geom)
+    if geometry:
+        _adopt_units(ctx, geometry, result)
     return Result(
-        _summary(result, geometry),
+        _summary(result, geometry, replaced),
         {
             "calibration": result.calibration.to_json(),
             "pieces": len(paths),
             "cases": result.case_counts(),
             "splits": result.splits,
             "paths": [str(p) for p in paths],
+            "replaced": [str(p) for p in replaced],
         },
     )
 
@@ -191,8 +279,9 @@ def bind_report(
     report_picture,
     allow_outside=False,
 ) -> Result:
-    _, result, options = _run(
+    _, result, options, _ = _run(
         ctx,
+        "bind-report",
         geometry,
         mode,
         calibrate,

@@ -158,6 +158,9 @@ def add_arguments(parser: argparse.ArgumentParser, cmd: Command) -> None:
         if p.positional:
             if p.kind == "floats" and not p.required:
                 kw["nargs"] = "*"
+            elif not p.required and p.kind not in ("floats", "vec3", "limits"):
+                kw["nargs"] = "?"  # an optional positional (bind's GEOMETRY)
+                kw["default"] = p.default
             parser.add_argument(p.name, **kw)
         else:
             if p.kind != "bool":

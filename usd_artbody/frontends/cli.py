@@ -214,18 +214,32 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "bind",
         help=b.help,
-        description=b.description + ". Writes a new "
-        "stage: the skeleton's body with the bound pieces under its joints.",
+        usage="artbody bind STAGE [GEOMETRY] (-o OUT | --in-place) [options]\n"
+        "       artbody bind GEOMETRY --skeleton SKELETON -o OUT [options]",
+        description=b.description + ". Two forms. On STAGE, as the editing subcommands: its "
+        "body is bound to GEOMETRY or, with none, to the meshes 'import' put under its Geom "
+        "(the paper's workflow on one stage: import, define the joints over the geometry, "
+        "bind); the bound pieces replace those meshes, and the meshes imported from GEOMETRY "
+        "when it is given. With --skeleton: a new stage, the skeleton's body with GEOMETRY's "
+        "pieces under its joints.",
+    )
+    p.add_argument(
+        "target",
+        metavar="STAGE|GEOMETRY",
+        help="the stage to bind on; with --skeleton, the geometry file",
     )
     registry.add_arguments(p, b)
     p.add_argument(
         "--skeleton",
-        required=True,
         metavar="SKELETON",
-        help="a template (human20, quadruped), a skeleton JSON file, a body stage, "
-        "an Inventor model whose hierarchy is a skeleton, or a glTF/GLB skin",
+        help="make a new stage: a template (human20, quadruped), a skeleton JSON file, a body "
+        "stage, an Inventor model whose hierarchy is a skeleton, or a glTF/GLB skin",
     )
-    p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("-o", "--output", metavar="OUT", help="write the bound stage here")
+    g.add_argument("--in-place", action="store_true", help="overwrite STAGE (keeps STAGE.bak)")
+    p.add_argument("--no-backup", action="store_true", help="with --in-place: keep no .bak copy")
+    _add_journal_options(p)
 
     for cmd in registry.all_commands():
         if cmd.name in ("import", "bind"):
@@ -525,27 +539,48 @@ def cmd_import(args) -> int:
 
 
 def cmd_bind(args) -> int:
-    from pxr import Sdf, Usd
+    from usd_artbody.errors import CommandError
 
-    from usd_artbody.authoring import save_layer
-    from usd_artbody.commands import Editor, registry
-    from usd_artbody.commands.journal_store import JournalStore
-    from usd_artbody.skeleton_sources import body_on_stage
+    if args.skeleton is None:  # on STAGE, as an editing subcommand
+        if not (args.output or args.in_place):
+            raise CommandError("bind STAGE: give -o OUT or --in-place (or --skeleton SKELETON)")
+        args.stage = args.target
+        return cmd_edit(args)
+    if args.geometry is not None:
+        raise CommandError(
+            "bind GEOMETRY --skeleton SKELETON makes a new stage: give one GEOMETRY, no STAGE"
+        )
+    if args.in_place or not args.output:
+        raise CommandError("bind --skeleton makes a new stage: give -o OUT (not --in-place)")
+    return _bind_new_stage(args)
 
-    cmd = registry.get("bind")
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    stage = Usd.Stage.Open(layer)
-    body_on_stage(stage, args.skeleton, allow_outside=args.allow_outside)
-    JournalStore(args.output).discard()  # a new stage: an old journal there no longer applies
-    params = {p.name: getattr(args, p.name) for p in cmd.params}
+
+def _bind_new_stage(args) -> int:
+    """``bind GEOMETRY --skeleton SKELETON -o OUT``: on a new stage, 'new-body' from SKELETON
+    then 'bind GEOMETRY' (two edits in OUT's journal, two lines for --record)."""
+    from usd_artbody.commands import registry
+    from usd_artbody.commands.journal_store import EditSession
+    from usd_artbody.frontends.script import format_command
+    from usd_artbody.skeleton_spec import TEMPLATES
+
+    _check_record(args)
+    session = EditSession.new(journal=not args.no_journal)
+    source = "template" if args.skeleton in TEMPLATES else "from_file"
+    made = {source: args.skeleton, "allow_outside": args.allow_outside}
+    lines = [format_command("new-body", made)]
+    session.run("new-body", made, lines[0])
+    params = {p.name: getattr(args, p.name) for p in registry.get("bind").params}
+    params["geometry"] = args.target
     same = (
         Path(args.skeleton).is_file()
-        and Path(args.skeleton).resolve() == Path(args.geometry).resolve()
+        and Path(args.skeleton).resolve() == Path(args.target).resolve()
     )
     if same and params["calibrate"] == "axis" and not params["no_calibrate"]:
         params["no_calibrate"] = True  # a skeleton from the geometry's own file is aligned
-    result = Editor(stage).run("bind", **params)
-    out = save_layer(layer, args.output)
+    lines.append(format_command("bind", params))
+    result = session.run("bind", params, lines[1])
+    out = session.save(args.output)
+    _record(args, lines)
     print(f"{out}: {result.message}")
     return 0
 

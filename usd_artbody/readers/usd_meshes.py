@@ -127,6 +127,23 @@ def load_usd_meshes(
     return reader.facesets
 
 
+def read_prim_facesets(
+    stage: Usd.Stage,
+    prim: Usd.Prim,
+    time: Usd.TimeCode | float = Usd.TimeCode.Default(),  # noqa: B008 (immutable value)
+) -> list[FaceSet]:
+    """The world-space FaceSet of one Mesh (whole: its GeomSubsets do not split it) or
+    implicit Cube/Sphere/Cylinder/Cone prim, as :func:`load_usd_meshes` reads it; empty for
+    other prims and for meshes without faces (with a :class:`UsdMeshWarning`)."""
+    layer = stage.GetRootLayer()
+    time = time if isinstance(time, Usd.TimeCode) else Usd.TimeCode(float(time))
+    reader = _Reader(stage, layer.realPath or layer.identifier, time, None, split_subsets=False)
+    reader.read(prim)
+    for message in reader.messages():
+        warnings.warn(message, UsdMeshWarning, stacklevel=2)
+    return reader.facesets
+
+
 def _open(
     path_or_stage: str | os.PathLike[str] | Usd.Stage, allow_outside: bool
 ) -> tuple[Usd.Stage, str]:
@@ -147,8 +164,14 @@ def _to_world(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
 
 class _Reader:
     def __init__(
-        self, stage: Usd.Stage, source: str, time: Usd.TimeCode, family: str | None
+        self,
+        stage: Usd.Stage,
+        source: str,
+        time: Usd.TimeCode,
+        family: str | None,
+        split_subsets: bool = True,
     ) -> None:
+        self.split_subsets = split_subsets
         self.stage = stage
         self.source = source
         self.time = time
@@ -286,6 +309,8 @@ class _Reader:
             )
 
     def _subsets(self, mesh: UsdGeom.Mesh) -> list[UsdGeom.Subset]:
+        if not self.split_subsets:
+            return []
         subsets = [
             s
             for s in UsdGeom.Subset.GetAllGeomSubsets(UsdGeom.Imageable(mesh.GetPrim()))
