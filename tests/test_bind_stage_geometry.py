@@ -20,6 +20,8 @@ from usd_artbody import schema as S
 from usd_artbody.authoring import has_api, save_layer
 from usd_artbody.body import Body
 from usd_artbody.commands import Editor
+from usd_artbody.commands.journal_store import journal_folder
+from usd_artbody.errors import ArtBodyError
 from usd_artbody.frontends.shell import Shell
 from usd_artbody.mesh_authoring import author_facesets
 from usd_artbody.rotations import matrix_to_quat, quat_mul
@@ -249,6 +251,82 @@ def test_bind_geometry_replaces_the_copy_imported_from_that_file(tmp_path: Path)
     pieces = [p for p in _gprims(stage) if has_api(p.GetParent(), S.JOINT_API)]
     assert len(pieces) == 22
     assert validate(stage) == []
+
+
+def test_errors_without_geometry(tmp_path: Path) -> None:
+    with pytest.raises(ArtBodyError, match="no articulated body"):
+        Editor(Usd.Stage.CreateInMemory()).run("bind")
+    human = tmp_path / "h.usda"
+    assert run_cli("new", human).code == 0
+    for cmd in ("bind", "bind-report"):
+        extra = ["--in-place"] if cmd == "bind" else []
+        r = run_cli(cmd, human, *extra)
+        assert r.code == 1, r
+        assert f"{cmd}: no GEOMETRY given and no geometry under /Human/Geom to bind" in r.err
+    assert run_cli("bind", human).code == 1  # neither -o nor --in-place
+    r = run_cli("bind", human, human, "--skeleton", "human20", "-o", tmp_path / "x.usda")
+    assert r.code == 1 and "give one GEOMETRY, no STAGE" in r.err, r
+    r = run_cli("bind", tmp_path / "g.usda", "--skeleton", "human20", "--in-place")
+    assert r.code == 1 and "give -o OUT" in r.err, r
+    assert not list(tmp_path.glob("x.usda*"))
+
+
+def test_bind_report_is_a_dry_run_in_every_front_end(tmp_path: Path) -> None:
+    geo = _mannequin(tmp_path)
+    stage_path = tmp_path / "s.usda"
+    assert run_cli("import", geo, "-o", stage_path).code == 0
+    assert run_cli("new-body", stage_path, "--template", "human20", "--in-place").code == 0
+    stage_path.with_name("s.usda.bak").unlink()
+    journal = journal_folder(stage_path)
+    index = (journal / "index.json").read_text()
+    before, mtime = stage_path.read_bytes(), stage_path.stat().st_mtime_ns
+    files = set(tmp_path.iterdir())
+    report = tmp_path / "r.json"
+    text = tmp_path / "r.txt"
+    # The CLI: STAGE only read; the report printed and written where asked; no -o.
+    r = run_cli("bind-report", stage_path, "--report", report, "--report-text", text)
+    assert r.code == 0, r
+    assert r.out.startswith("Skin-skeleton binding report") and "== overlapping test ==" in r.out
+    assert r.out == text.read_text() + "\n"
+    assert json.loads(report.read_text())["cases"]
+    assert stage_path.read_bytes() == before and stage_path.stat().st_mtime_ns == mtime
+    assert (journal / "index.json").read_text() == index
+    assert set(tmp_path.iterdir()) == files | {report, text}
+    r = run_cli("bind-report", stage_path, geo)  # a GEOMETRY file, the same way
+    assert r.code == 0 and "18 facesets" in r.out, r
+    assert run_cli("bind-report", stage_path, "-o", tmp_path / "o.usda").code == 2
+    assert run_cli("bind-report", stage_path, "--in-place").code == 2
+    assert stage_path.read_bytes() == before and not (tmp_path / "o.usda").exists()
+    # A script line: changes nothing, adds no edit to the journal.
+    script = tmp_path / "s.artbody"
+    script.write_text("bind-report\n")
+    out = tmp_path / "out.usda"
+    r = run_cli("run", stage_path, script, "-o", out)
+    assert r.code == 0 and "s.artbody:line 1: Skin-skeleton binding report" in r.out, r
+    assert out.read_bytes() == before
+    r = run_cli("undo", out, "--list")
+    assert [ln.split(None, 2)[2] for ln in r.out.splitlines()] == [
+        f"import {geo}",
+        "new-body --template human20",
+    ]
+    # The shell: the report printed, nothing to save.
+    sh_out, sh_err = io.StringIO(), io.StringIO()
+    shell = Shell(stage_path, stdin=io.StringIO("bind-report\n"), stdout=sh_out, stderr=sh_err)
+    assert shell.run() == 0, sh_err.getvalue()
+    assert "== overlapping test ==" in sh_out.getvalue() and not shell.session.dirty
+    assert sh_err.getvalue() == ""  # no 'unsaved edits' warning
+    # usdview: Binding Report... leaves the session clean.
+    host = usdview_standin.host()(stage_path)
+    from usd_artbody.frontends.usdview import prompt
+
+    prompt.set_prompt(lambda title, fields: {})
+    try:
+        host.trigger("ArtBody", "Binding", "Binding Report...")
+    finally:
+        prompt.set_prompt(None)
+    assert host.api.status[-1].startswith("ArtBody: Skin-skeleton binding report")
+    assert host.stage.GetRootLayer().dirty is False
+    assert stage_path.read_bytes() == before
 
 
 def test_new_body_goes_into_the_imported_body_in_its_units(tmp_path: Path) -> None:

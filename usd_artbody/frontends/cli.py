@@ -5,7 +5,8 @@ Editing subcommands are the registry's commands (``add-joint``, ``delete``, ``re
 result to ``-o OUT`` or back with ``--in-place``. Outputs are written to a temporary file beside
 the target and renamed, so a failed run leaves no file behind and never a half-written one.
 Errors print one line naming the file and the joint, and exit non-zero (``--verbose`` shows
-the traceback).
+the traceback). ``bind-report``, the binding's dry run, only reads STAGE, as ``info`` and
+``fk`` do.
 
 Every subcommand that writes an edited stage also writes its undo journal beside it
 (``OUT.artbody-journal/``, see :mod:`usd_artbody.commands.journal_store`), so ``artbody undo
@@ -241,8 +242,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-backup", action="store_true", help="with --in-place: keep no .bak copy")
     _add_journal_options(p)
 
+    br = registry.get("bind-report")
+    p = sub.add_parser(
+        "bind-report",
+        help=br.help,
+        description=br.description + ": a dry run of 'bind' on STAGE's body. Prints the "
+        "report and writes the --report, --report-text and --report-picture files asked for; "
+        "writes no stage and no undo journal.",
+    )
+    p.add_argument("stage", metavar="STAGE", help="the stage whose body to bind (not changed)")
+    registry.add_arguments(p, br)
+
     for cmd in registry.all_commands():
-        if cmd.name in ("import", "bind"):
+        if cmd.name in ("import", "bind", "bind-report"):
             continue
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
         p.add_argument("stage", metavar="STAGE", help="the stage to edit")
@@ -585,6 +597,18 @@ def _bind_new_stage(args) -> int:
     return 0
 
 
+def cmd_bind_report(args) -> int:
+    """The binding's dry run: read STAGE, print the report, write only the report files."""
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.commands import Editor, registry
+
+    cmd = registry.get("bind-report")
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
+    result = Editor(stage).run(cmd.name, **{p.name: getattr(args, p.name) for p in cmd.params})
+    print(result.message)
+    return 0
+
+
 def cmd_export_skel(args) -> int:
     from usd_artbody.authoring import open_stage
     from usd_artbody.usdskel import export_usdskel
@@ -774,6 +798,7 @@ _HANDLERS = {
     "render": cmd_render,
     "demo": cmd_demo,
     "bind": cmd_bind,
+    "bind-report": cmd_bind_report,
     "run": cmd_run,
     "undo": cmd_journal,
     "redo": cmd_journal,
