@@ -261,3 +261,43 @@ def test_bind_a_stage_from_artbody_import(tmp_path: Path) -> None:
     assert r.code == 0, r
     assert f"bound {len(fs)} facesets" in r.out
     assert validate(Usd.Stage.Open(str(out))) == []
+
+
+def test_kept_usd_primitives_keep_their_size_and_axis(tmp_path: Path) -> None:
+    """--keep-primitives on USD shapes: a Cube's one size, a Cylinder along Z stay what they
+    were (the pieces' world boxes are the sources'), whether bound from the file or from the
+    stage's Geom."""
+    src = tmp_path / "shapes.usda"
+    stage = Usd.Stage.CreateNew(str(src))
+    UsdGeom.SetStageUpAxis(stage, "Y")
+    cube = UsdGeom.Cube.Define(stage, "/Shapes/box")
+    cube.CreateSizeAttr(0.1)
+    cube.AddTranslateOp().Set((0.09, 0.75, 0.0))  # on the left thigh
+    cyl = UsdGeom.Cylinder.Define(stage, "/Shapes/shin")
+    cyl.CreateRadiusAttr(0.04)
+    cyl.CreateHeightAttr(0.12)
+    cyl.CreateAxisAttr("Z")
+    cyl.AddTranslateOp().Set((-0.09, 0.3, 0.0))  # across the right shin
+    stage.Save()
+
+    def world_box(prim) -> np.ndarray:
+        box = UsdGeom.Imageable(prim).ComputeWorldBound(0, "default").ComputeAlignedRange()
+        return np.array([box.GetMin(), box.GetMax()])
+
+    want = {p.GetName(): world_box(p) for p in stage.Traverse() if p.IsA(UsdGeom.Gprim)}
+    for via_geom in (False, True):
+        ed = Editor(Usd.Stage.CreateNew(str(tmp_path / f"bound{int(via_geom)}.usda")))
+        if via_geom:
+            ed.run("import", geometry=str(src), keep_primitives=True)
+        ed.run("new-body", template="human20")
+        geometry = None if via_geom else str(src)
+        ed.run("bind", geometry=geometry, keep_primitives=True, no_calibrate=True)
+        got = {
+            p.GetName(): (p.GetTypeName(), world_box(p))
+            for p in ed.stage.Traverse()
+            if p.IsA(UsdGeom.Gprim)
+        }
+        assert {k: v[0] for k, v in got.items()} == {"box": "Cube", "shin": "Cylinder"}
+        for name, box in want.items():
+            np.testing.assert_allclose(got[name][1], box, atol=1e-5, err_msg=name)
+        assert validate(ed.stage) == []

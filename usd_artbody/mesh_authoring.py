@@ -140,7 +140,10 @@ def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd
         return None  # an open cylinder or cone is no USD implicit prim: keep the mesh
     m = np.asarray(matrix, dtype=np.float64)
     if kind == "Cube":
-        size = np.asarray(prim_info.get("size", (2.0, 2.0, 2.0)), dtype=np.float64)
+        # Inventor's width, height, depth; a USD Cube's one edge length
+        size = np.broadcast_to(
+            np.asarray(prim_info.get("size", (2.0, 2.0, 2.0)), dtype=np.float64), (3,)
+        )
         geom = UsdGeom.Cube.Define(stage, path)
         geom.CreateSizeAttr(1.0)
         m = np.diag([*size, 1.0]) @ m  # row vectors: scale first
@@ -157,9 +160,12 @@ def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd
         h = float(prim_info.get("height", 2.0))
         geom.CreateRadiusAttr(r)
         geom.CreateHeightAttr(h)
-        geom.CreateAxisAttr("Y")
+        axis = str(prim_info.get("axis", "Y"))  # Inventor's are along Y
+        geom.CreateAxisAttr(axis)
         half = None
-        geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-r, -h / 2, -r), Gf.Vec3f(r, h / 2, r)]))
+        corner = [r, r, r]
+        corner["XYZ".index(axis)] = h / 2
+        geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*(-c for c in corner)), Gf.Vec3f(*corner)]))
     if half is not None:
         geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-half), Gf.Vec3f(half)]))
     geom.AddTransformOp().Set(Gf.Matrix4d(*m.reshape(-1).tolist()))
