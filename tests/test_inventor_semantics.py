@@ -60,7 +60,8 @@ def apply(m: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 class TestTransforms:
     @pytest.fixture(scope="class")
-    def shapes(self) -> dict[str, FaceSet]:
+    @classmethod
+    def shapes(cls) -> dict[str, FaceSet]:
         return by_name(load("transforms.iv"))
 
     def world(self, shapes, name) -> np.ndarray:
@@ -175,7 +176,8 @@ def test_shape_hints_winding():
 
 class TestMaterialBinding:
     @pytest.fixture(scope="class")
-    def shapes(self) -> dict[str, FaceSet]:
+    @classmethod
+    def shapes(cls) -> dict[str, FaceSet]:
         return by_name(load("material_binding.iv"))
 
     palette = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1]], float)
@@ -225,7 +227,8 @@ class TestMaterialBinding:
 
 class TestNormalBinding:
     @pytest.fixture(scope="class")
-    def shapes(self) -> dict[str, FaceSet]:
+    @classmethod
+    def shapes(cls) -> dict[str, FaceSet]:
         return by_name(load("normal_binding.iv"))
 
     vectors = np.array([[0, 0, 1], [0, 1, 0], [1, 0, 0], [0, 0, -1], [0, -1, 0], [-1, 0, 0]], float)
@@ -285,7 +288,8 @@ def test_vertex_shapes():
 
 class TestPrimitives:
     @pytest.fixture(scope="class")
-    def facesets(self) -> list[FaceSet]:
+    @classmethod
+    def facesets(cls) -> list[FaceSet]:
         return load("primitives.iv")
 
     def test_triangle_counts(self, facesets):
