@@ -386,3 +386,53 @@ def test_converted_scales_translation_limits_not_rotations() -> None:
     for a, b in zip(q1, q0, strict=True):
         want = quat_mul(turn, b)
         assert np.allclose(a, want, atol=1e-9) or np.allclose(a, -want, atol=1e-9)
+
+
+def test_import_into_a_body_converts_a_usd_files_units(tmp_path: Path) -> None:
+    """A Z-up centimetre USD file imported into the metre, Y-up human: points scaled by 0.01
+    and turned (+Z up to +Y up, front -Y to +Z), normals turned, a kept Cube's world box too."""
+    src = tmp_path / "cm_z.usda"
+    stage = Usd.Stage.CreateNew(str(src))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
+    mesh = UsdGeom.Mesh.Define(stage, "/Geo/tri")
+    pts = [(0, 0, 0), (30, 0, 0), (0, -20, 170)]
+    mesh.CreatePointsAttr(Vt.Vec3fArray(pts))
+    mesh.CreateFaceVertexCountsAttr([3])
+    mesh.CreateFaceVertexIndicesAttr([0, 1, 2])
+    mesh.CreateNormalsAttr(Vt.Vec3fArray([(0, 0, 1)] * 3))
+    mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+    cube = UsdGeom.Cube.Define(stage, "/Geo/box")
+    cube.CreateSizeAttr(10.0)
+    cube.AddTranslateOp().Set((0, 0, 50))
+    stage.GetRootLayer().Save()
+    before = src.read_bytes()
+
+    human = tmp_path / "human.usda"
+    assert run_cli("new", human).code == 0
+    script = tmp_path / "s.artbody"  # the CLI's import makes a new stage: a script line
+    script.write_text(f"import {src} --keep-primitives\n")
+    r = run_cli("run", human, script, "--in-place")
+    assert r.code == 0, r
+    assert src.read_bytes() == before
+    out = Usd.Stage.Open(str(human))
+    assert UsdGeom.GetStageUpAxis(out) == "Y" and UsdGeom.GetStageMetersPerUnit(out) == 1.0
+    body = Body.find(out)
+    tri = UsdGeom.Mesh(out.GetPrimAtPath(body.path.AppendPath("Geom/tri")))
+    xf = np.array(UsdGeom.XformCache().GetLocalToWorldTransform(tri.GetPrim()))
+    world = np.array(tri.GetPointsAttr().Get(), dtype=float) @ xf[:3, :3] + xf[3, :3]
+    # Z up -> Y up: (x, y, z) -> (x, z, -y), then centimetres -> metres.
+    expected = np.array([(x, z, -y) for x, y, z in pts]) * 0.01
+    np.testing.assert_allclose(world, expected, atol=1e-6)
+    normals = np.array(tri.GetNormalsAttr().Get()) @ xf[:3, :3]
+    np.testing.assert_allclose(normals, [(0, 1, 0)] * 3, atol=1e-6)
+    box_prim = next(p for p in out.Traverse() if p.GetName() == "box")
+    box = (
+        UsdGeom.BBoxCache(Usd.TimeCode.Default(), ["default"])
+        .ComputeWorldBound(box_prim)
+        .ComputeAlignedRange()
+    )
+    lo, hi = np.array(box.GetMin()), np.array(box.GetMax())
+    np.testing.assert_allclose(lo, [-0.05, 0.45, -0.05], atol=1e-6)
+    np.testing.assert_allclose(hi, [0.05, 0.55, 0.05], atol=1e-6)
+    assert validate(out) == []

@@ -8,7 +8,7 @@ every transform above the shape in its source file (world space).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -178,6 +178,33 @@ class FaceSet:
         mask[self.face_vertex_indices] = True
         used = self.points if mask.all() else self.points[mask]
         return used.min(axis=0), used.max(axis=0)
+
+    def transformed(self, linear: np.ndarray) -> FaceSet:
+        """A copy with every point taken through the 3x3 matrix *linear* (column vectors:
+        ``p' = linear @ p``), e.g. a unit scale or a turn between up axes. Normals turn with
+        the inverse transpose (and are renormalised); a kept primitive's world matrix gets the
+        same transform; a mirroring matrix flips ``orientation``."""
+        m = np.asarray(linear, dtype=np.float64).reshape(3, 3)
+        normals = self.normals
+        if normals is not None:
+            n = normals @ np.linalg.inv(m)  # row vectors: (M^-T n^T)^T = n M^-1
+            length = np.linalg.norm(n, axis=1, keepdims=True)
+            normals = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+        primitive = self.primitive
+        if primitive is not None and primitive.get("matrix") is not None:
+            world = np.eye(4)
+            world[:3, :3] = m.T  # the primitive's matrix takes row vectors
+            primitive = {**primitive, "matrix": np.asarray(primitive["matrix"]) @ world}
+        orientation = self.orientation
+        if np.linalg.det(m) < 0:
+            orientation = "leftHanded" if orientation == "rightHanded" else "rightHanded"
+        return replace(
+            self,
+            points=self.points @ m.T,
+            normals=normals,
+            primitive=primitive,
+            orientation=orientation,
+        )
 
     def triangulated(self) -> np.ndarray:
         """Fan-triangulate every face.

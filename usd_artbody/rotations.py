@@ -179,3 +179,13 @@ def rigid_matrix(q: np.ndarray, t: np.ndarray) -> np.ndarray:
     m[..., :3, 3] = t
     m[..., 3, 3] = 1.0
     return m
+
+
+def up_axis_turn(from_up: str, to_up: str) -> np.ndarray:
+    """The 3x3 turn that takes a ``from_up`` (Y or Z) asset into a ``to_up`` scene: identity
+    when they agree; Y up to Z up is 90 degrees about X (+Y goes to +Z, the front +Z to -Y),
+    and Z up to Y up its inverse."""
+    if from_up == to_up:
+        return np.eye(3)
+    turn = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # Y up -> Z up
+    return turn if to_up == "Z" else turn.T

@@ -42,7 +42,7 @@ from pxr import Usd
 from usd_artbody import joint_types as jt
 from usd_artbody import schema as S
 from usd_artbody.errors import ArtBodyError, InputError
-from usd_artbody.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate
+from usd_artbody.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate, up_axis_turn
 
 FORMAT = "artbody-skeleton/1"
 TEMPLATES = ("human20", "quadruped")
@@ -117,11 +117,7 @@ class SkeletonSpec:
         goes to +Z and the front (+Z) to -Y, as a Y-up asset appears in a Z-up scene. Joint
         frames turn with it; rotation limits stay (they are in the joints' own frames)."""
         k = float(self.meters_per_unit) / float(meters_per_unit)
-        turn = np.eye(3)
-        if self.up_axis != up_axis:
-            turn = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # Y up -> Z up
-            if up_axis == "Y":
-                turn = turn.T
+        turn = up_axis_turn(self.up_axis, up_axis)
         q_turn = matrix_to_quat(turn)
 
         def place(v):

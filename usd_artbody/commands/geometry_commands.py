@@ -4,14 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pxr import Sdf, Tf
+from pxr import Sdf, Tf, Usd, UsdGeom
 
 from usd_artbody.authoring import set_stage_metadata
 from usd_artbody.body import Body
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError, StageError
+from usd_artbody.faceset import FaceSet
 from usd_artbody.mesh_authoring import LOOKS, author_facesets
 from usd_artbody.readers.geometry import load_geometry
+from usd_artbody.rotations import up_axis_turn
 
 GEOM = "Geom"
 
@@ -84,6 +86,7 @@ def import_geometry(
         if meters_per_unit or up_axis:
             ctx.touch(Sdf.Path.absoluteRootPath)
             set_stage_metadata(ctx.stage, up_axis=up_axis, meters_per_unit=meters_per_unit)
+        facesets, converted = _into_stage_units(ctx.stage, geometry, facesets)
     paths = author_facesets(
         ctx.stage,
         body.path.AppendChild(GEOM),
@@ -93,10 +96,34 @@ def import_geometry(
     )
     tris = sum(fs.triangle_count() for fs in facesets)
     what = "created body " + str(body.path) + ", " if created else ""
+    note = "" if created or not converted else f" ({converted})"
     return Result(
-        f"{what}imported {len(paths)} facesets ({tris} triangles) from {geometry}",
+        f"{what}imported {len(paths)} facesets ({tris} triangles) from {geometry}{note}",
         {"facesets": len(paths), "triangles": tris, "paths": [str(p) for p in paths]},
     )
+
+
+def _into_stage_units(
+    stage: Usd.Stage, geometry: str, facesets: list[FaceSet]
+) -> tuple[list[FaceSet], str]:
+    """Geometry from a USD file that states its units, imported into a body that exists: its
+    points scaled into the stage's metersPerUnit and turned to the stage's up axis (other
+    formats state no units: their points are taken as they are). Returns the facesets and a
+    note of what was done ("" for nothing)."""
+    own_up, own_mpu = _usd_units(geometry)
+    up = "Z" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else "Y"
+    mpu = float(UsdGeom.GetStageMetersPerUnit(stage))
+    k = own_mpu / mpu if own_mpu else 1.0
+    turned = own_up is not None and own_up != up
+    if abs(k - 1.0) < 1e-12 and not turned:
+        return facesets, ""
+    linear = up_axis_turn(own_up or up, up) * k
+    notes = []
+    if abs(k - 1.0) >= 1e-12:
+        notes.append(f"scaled by {k:g} from {own_mpu:g} to the stage's {mpu:g} m/unit")
+    if turned:
+        notes.append(f"turned from {own_up} up to {up} up")
+    return [fs.transformed(linear) for fs in facesets], "; ".join(notes)
 
 
 def _usd_units(geometry: str) -> tuple[str | None, float | None]:
