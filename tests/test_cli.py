@@ -133,7 +133,7 @@ def test_add_joint_at_world_position_cli(human_stage: Path, tmp_path: Path) -> N
     [
         (("delete", "{stage}", "nosuch"), "no joint named 'nosuch'"),
         (("delete", "{stage}", "#99"), "no joint #99"),
-        (("set", "{stage}", "l_knee", "--limits", "10:5"), "min 10 > max 5"),
+        (("set", "{stage}", "l_knee", "--limits", "10:5"), "min 10 > max 5 for rotY"),
         (("reparent", "{stage}", "chest", "l_wrist"), "cycle"),
         (("pose", "{stage}", "l_knee", "200", "--strict"), "outside its limits"),
         (("pose", "{stage}", "l_knee", "1", "2"), "takes 1 value"),
@@ -154,6 +154,19 @@ def test_errors_one_line_no_output(human_stage: Path, tmp_path: Path, args, need
     assert not out.exists()
     assert human_stage.read_bytes() == before
     assert not list(tmp_path.glob(".never*"))  # no temporary left behind
+
+
+def test_usage_errors_are_one_line_too(human_stage: Path, tmp_path: Path) -> None:
+    out = tmp_path / "never.usda"
+    for args, needle in (
+        (("set", human_stage, "l_elbow", "--type", "banana"), "invalid choice: 'banana'"),
+        (("pose", human_stage), "required: JOINT"),
+        (("info", human_stage, "--bogus"), "unrecognized arguments: --bogus"),
+    ):
+        r = run_cli(*args, "-o", out) if args[0] != "info" else run_cli(*args)
+        assert r.code == 2 and needle in r.err, r
+        assert len(r.err.strip().splitlines()) == 1 and "--help" in r.err, r.err
+        assert not out.exists()
 
 
 def test_unreadable_and_missing_files(tmp_path: Path) -> None:

@@ -437,7 +437,7 @@ class Body:
             raise CommandError(f"unknown rotation order {rotation_order!r}")
         if any(j.name == name for j in self.iter_joints()):
             raise CommandError(f"{self._where()}: a joint named {name!r} already exists")
-        lo, hi = jt.check_limits(joint_type, *(limits or ([], [])), what=name)
+        lo, hi = jt.check_limits(joint_type, *(limits or ([], [])), what=name, axis=axis)
         parent_path = self.joint(parent).path if parent is not None else self.path
         path = parent_path.AppendChild(name)
         if self.stage.GetPrimAtPath(path):

@@ -223,9 +223,10 @@ def dofs_from_local(
 
 
 def check_limits(
-    joint_type: str, lo: np.ndarray, hi: np.ndarray, what: str = "joint"
+    joint_type: str, lo: np.ndarray, hi: np.ndarray, what: str = "joint", axis: str = "X"
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Validate per-DOF limits (empty = unlimited); returns them as float arrays."""
+    """Validate per-DOF limits (empty = unlimited); returns them as float arrays. *axis*
+    names the DOFs in messages (an elbow about Y has rotY, not rotX)."""
     lo = np.asarray(lo, dtype=np.float64).reshape(-1)
     hi = np.asarray(hi, dtype=np.float64).reshape(-1)
     n = dof_count(joint_type)
@@ -240,7 +241,7 @@ def check_limits(
         raise CommandError(f"{what}: limits must be numbers")
     bad = np.nonzero(lo > hi)[0]
     if bad.size:
-        d = dofs_of(joint_type)[bad[0]].name
+        d = dofs_of(joint_type, axis)[bad[0]].name
         raise CommandError(f"{what}: limit min {lo[bad[0]]:g} > max {hi[bad[0]]:g} for {d}")
     return lo, hi
 

@@ -289,7 +289,7 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
                         f"a {jtype} joint needs {len(dofs)} [min, max] limit pair(s)"
                     )
                 limits = [_vec(p, 2, "limits") for p in lim]
-                jt.check_limits(jtype, [a for a, _ in limits], [b for _, b in limits], jname)
+                jt.check_limits(jtype, [a for a, _ in limits], [b for _, b in limits], jname, axis)
         except ArtBodyError as e:
             raise fail(str(e), node) from None
         spec.joints.append(

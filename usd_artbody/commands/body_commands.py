@@ -420,7 +420,7 @@ def set_joint(ctx, joint, type, axis, rotation_order, limits, no_limits, link_le
         lo, hi = np.zeros(0), np.zeros(0)
     if limits:
         lo, hi = (np.array(a) for a in _limits_arrays(limits))
-    lo, hi = jt.check_limits(new_type, lo, hi, f"set {j.name}")
+    lo, hi = jt.check_limits(new_type, lo, hi, f"set {j.name}", new_axis)
     if link_length is not None and (not np.isfinite(link_length) or link_length < 0):
         raise CommandError(f"set: link length must be a number >= 0, got {link_length}")
     ctx.touch(j.path)

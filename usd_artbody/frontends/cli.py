@@ -44,8 +44,8 @@ _QUERY_HELP = {
 
 class _Parser(ValueParser):
     def error(self, message: str):  # type: ignore[override]
-        self.print_usage(sys.stderr)
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        # One line, as for every other error; the usage is one --help away.
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
 
 
 def _add_output(p: argparse.ArgumentParser) -> None:
