@@ -208,3 +208,62 @@ def test_smooth_weights_export(bound_human: Path, tmp_path: Path) -> None:
     rest = Usd.Stage.Open(str(out))
     pts = _xform_world_points(rest, Usd.TimeCode.Default())
     assert len(pts) >= 18
+
+
+CUBEMAN = Path("/usr/share/inventor/data/models/robots/cubeMan.iv")
+
+
+@pytest.fixture
+def bound_cubeman(tmp_path: Path) -> Path:
+    """cubeMan bound with --keep-primitives (its 19 Cubes stay implicit prims under joints),
+    at rest at time 1 and posed at time 2, the body moved and turned."""
+    if not CUBEMAN.exists():
+        pytest.skip("inventor-data is not installed")
+    path = tmp_path / "cubeman.usda"
+    ed = Editor(Usd.Stage.CreateNew(str(path)))
+    ed.run("new-body", from_file=str(CUBEMAN))
+    ed.run("bind", geometry=str(CUBEMAN), no_calibrate=True, keep_primitives=True)
+    for joint, values in (
+        ("abdomen", [10, 20, -5]),
+        ("lt_shoulder", [0, 30, 40]),
+        ("lt_lower_arm", [-35, 10, 0]),
+        ("rt_thigh", [25, 0, 10]),
+        ("neck", [0, -20, 15]),
+    ):
+        ed.run("pose", joint=joint, values=[0, 0, 0], time=1)
+        ed.run("pose", joint=joint, values=values, time=2)
+    ed.run("set-root", translate=[0.3, 0.1, -0.2], rotate=[0, 40, 10])
+    ed.stage.SetStartTimeCode(1)
+    ed.stage.SetEndTimeCode(2)
+    ed.stage.Save()
+    return path
+
+
+def test_bake_skinning_reproduces_kept_primitives(bound_cubeman: Path, tmp_path: Path) -> None:
+    """Implicit prims kept under joints are tessellated into skinned Meshes: Pixar's bake of
+    the export has the Xform form's world boxes of those prims (BBoxCache) and their
+    tessellated world points, at rest and posed."""
+    from usd_artbody.readers.usd_meshes import read_prim_facesets
+
+    xform = Usd.Stage.Open(str(bound_cubeman))
+    cubes = [p for p in xform.Traverse() if p.IsA(UsdGeom.Cube)]
+    assert len(cubes) == 19
+    out = tmp_path / "skel.usda"
+    assert run_cli("export-skel", bound_cubeman, "-o", out).code == 0
+    assert validate(Usd.Stage.Open(str(out))) == []
+    baked_path = tmp_path / "baked.usda"
+    shutil.copy(out, baked_path)
+    baked = Usd.Stage.Open(str(baked_path))
+    assert UsdSkel.BakeSkinning(UsdSkel.Root(baked.GetDefaultPrim()), Gf.Interval(1, 2))
+    for t in (1.0, 2.0):
+        got = _xform_world_points(baked, t)
+        bbox = UsdGeom.BBoxCache(t, [UsdGeom.Tokens.default_], useExtentsHint=False)
+        for prim in cubes:
+            pts = got[prim.GetName()]
+            box = bbox.ComputeWorldBound(prim).ComputeAlignedRange()
+            want = np.array([box.GetMin(), box.GetMax()])
+            scale = max(1.0, float(np.abs(want).max()))
+            have = np.array([pts.min(axis=0), pts.max(axis=0)])
+            assert np.abs(have - want).max() <= 1e-5 * scale, (prim.GetName(), t, have, want)
+            (fs,) = read_prim_facesets(xform, prim, t)
+            assert np.abs(pts - fs.points).max() <= 1e-5 * scale, (prim.GetName(), t)

@@ -32,6 +32,7 @@ from usd_artbody.authoring import atomic_output
 from usd_artbody.body import Body
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.mesh_authoring import unique_names
+from usd_artbody.readers.usd_meshes import implicit_shape
 from usd_artbody.rig import Rig, read_local
 from usd_artbody.rotations import rigid_matrix
 from usd_artbody.skinning import smooth_weights
@@ -82,15 +83,12 @@ def _skin_meshes(stage: Usd.Stage, body: Body, rig: Rig):
             pts = np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64)
             counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())
             idx = np.asarray(mesh.GetFaceVertexIndicesAttr().Get())
+        elif prim.GetTypeName() in ("Cube", "Sphere", "Cylinder", "Cone"):
+            # Tessellated in the prim's own space, like a Mesh's points: its transform is
+            # applied once, by ``rel`` below.
+            pts, counts, idx, _ = implicit_shape(prim)
         else:
-            from usd_artbody.readers.usd_meshes import load_usd_meshes  # tessellates
-
-            fs = [f for f in load_usd_meshes(stage) if f.node_path == str(prim.GetPath())]
-            if not fs:
-                continue
-            inv = np.linalg.inv(np.array(UsdGeom.XformCache().GetLocalToWorldTransform(parent)).T)
-            pts = fs[0].points @ inv[:3, :3].T + inv[:3, 3]
-            counts, idx = fs[0].face_vertex_counts, fs[0].face_vertex_indices
+            continue
         # Points relative to the joint (plus any xform between joint and mesh) -> body space.
         rel = np.array(UsdGeom.XformCache().ComputeRelativeTransform(prim, parent)[0]).T
         m = world[j] @ rel

@@ -390,23 +390,7 @@ class _Reader:
         t = self.time
         kind = prim.GetTypeName()
         path = prim.GetPath()
-        params: dict[str, Any]
-        if kind == "Cube":
-            size = float(UsdGeom.Cube(prim).GetSizeAttr().Get(t))
-            points, counts, indices = cube(size)
-            params = {"size": size}
-        elif kind == "Sphere":
-            radius = float(UsdGeom.Sphere(prim).GetRadiusAttr().Get(t))
-            points, counts, indices = sphere(radius)
-            params = {"radius": radius}
-        else:
-            shape = UsdGeom.Cylinder(prim) if kind == "Cylinder" else UsdGeom.Cone(prim)
-            radius = float(shape.GetRadiusAttr().Get(t))
-            height = float(shape.GetHeightAttr().Get(t))
-            axis = str(shape.GetAxisAttr().Get(t))
-            maker = cylinder if kind == "Cylinder" else cone
-            points, counts, indices = maker(radius, height, axis)
-            params = {"radius": radius, "height": height, "axis": axis}
+        points, counts, indices, params = implicit_shape(prim, t)
         if not all(np.isfinite(v) for v in params.values() if isinstance(v, float)):
             raise self.error(f"{kind} has a non-finite size", path)
         matrix = _world_matrix(self.cache, prim)
@@ -432,6 +416,47 @@ class _Reader:
                 primitive={"type": kind, **params, "matrix": matrix},
             )
         )
+
+
+def implicit_shape(
+    prim: Usd.Prim,
+    time: Usd.TimeCode | float = Usd.TimeCode.Default(),  # noqa: B008 (immutable value)
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    """Tessellate an implicit Cube/Sphere/Cylinder/Cone prim in its **own** space (no
+    transform applied), at *time*, as :func:`load_usd_meshes` does.
+
+    Returns
+    -------
+    (points, counts, indices, params)
+        ``params`` is ``{"size"}`` or ``{"radius"[, "height", "axis"]}`` as read.
+
+    Raises
+    ------
+    ValueError
+        If *prim* is none of the four shapes.
+    """
+    t = time if isinstance(time, Usd.TimeCode) else Usd.TimeCode(float(time))
+    kind = prim.GetTypeName()
+    params: dict[str, Any]
+    if kind == "Cube":
+        size = float(UsdGeom.Cube(prim).GetSizeAttr().Get(t))
+        points, counts, indices = cube(size)
+        params = {"size": size}
+    elif kind == "Sphere":
+        radius = float(UsdGeom.Sphere(prim).GetRadiusAttr().Get(t))
+        points, counts, indices = sphere(radius)
+        params = {"radius": radius}
+    elif kind in ("Cylinder", "Cone"):
+        shape = UsdGeom.Cylinder(prim) if kind == "Cylinder" else UsdGeom.Cone(prim)
+        radius = float(shape.GetRadiusAttr().Get(t))
+        height = float(shape.GetHeightAttr().Get(t))
+        axis = str(shape.GetAxisAttr().Get(t))
+        maker = cylinder if kind == "Cylinder" else cone
+        points, counts, indices = maker(radius, height, axis)
+        params = {"radius": radius, "height": height, "axis": axis}
+    else:
+        raise ValueError(f"{prim.GetPath()}: {kind or 'typeless'} is no implicit shape")
+    return points, counts, indices, params
 
 
 def _array(value: Any, dtype: type) -> np.ndarray:
