@@ -183,8 +183,9 @@ def test_new_from_usdskel_and_export_round_trip(tmp_path: Path) -> None:
 
 
 def test_smooth_weights_export(bound_human: Path, tmp_path: Path) -> None:
-    """--smooth: at most 4 influences per point, normalised, rigid in the middle of a bone,
-    blended near joints; Pixar bakes it, and at rest it equals the rigid form."""
+    """--smooth: at most 4 influences per point, normalised, blended near joints; Pixar's bake
+    equals our own linear blend skinning of the exported weights point for point, and at rest
+    it equals the rigid form."""
     out = tmp_path / "smooth.usda"
     assert run_cli("export-skel", bound_human, "-o", out, "--smooth").code == 0
     stage = Usd.Stage.Open(str(out))
@@ -197,6 +198,7 @@ def test_smooth_weights_export(bound_human: Path, tmp_path: Path) -> None:
         k = b.GetJointIndicesPrimvar().GetElementSize()
         assert 1 <= k <= 4
         w = np.array(b.GetJointWeightsPrimvar().Get()).reshape(-1, k)
+        assert np.all(w >= 0)
         np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-5)
         blended += int(np.sum((w > 0.01).sum(axis=1) > 1))
     assert blended > 100  # points near joints blend several links
@@ -204,10 +206,44 @@ def test_smooth_weights_export(bound_human: Path, tmp_path: Path) -> None:
     shutil.copy(out, baked)
     b_stage = Usd.Stage.Open(str(baked))
     assert UsdSkel.BakeSkinning(UsdSkel.Root(b_stage.GetDefaultPrim()), Gf.Interval(1, 3))
-    # At the bind pose, skinning changes nothing: the rest pose of the Xform form.
-    rest = Usd.Stage.Open(str(out))
-    pts = _xform_world_points(rest, Usd.TimeCode.Default())
-    assert len(pts) >= 18
+    # Our own linear blend skinning of the exported weights, with our joints' matrices (Rig,
+    # not UsdSkel's), equals Pixar's bake point for point at every time code.
+    from usd_artbody.body import Body
+    from usd_artbody.rig import Rig, read_local
+    from usd_artbody.skinning import lbs_numpy, skinning_matrices
+
+    src = Usd.Stage.Open(str(bound_human))
+    xform_rest = _xform_world_points(src, 1.0)  # time 1 is the rest pose
+    body = Body.find(src)
+    rig = Rig.from_body(body)
+    bind = rig.fk(rig.rest_dofs(), space="body")
+    skel = UsdSkel.Skeleton(stage.GetPrimAtPath("/Human/Skel"))
+    assert list(skel.GetJointNamesAttr().Get()) == list(rig.names)  # same joint order
+    compared = 0
+    for t in (1.0, 2.0, 3.0):
+        rig_t = Rig.from_body(body, t)
+        q, tr = read_local(body, rig_t, t)
+        skin = skinning_matrices(rig_t.world_matrices(q, tr, space="body"), bind)
+        baked_pts = _xform_world_points(b_stage, t)
+        for prim in stage.Traverse():
+            if not prim.IsA(UsdGeom.Mesh):
+                continue
+            b = UsdSkel.BindingAPI(prim)
+            k = b.GetJointIndicesPrimvar().GetElementSize()
+            rest_pts = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64)
+            ji = np.array(b.GetJointIndicesPrimvar().Get()).reshape(-1, k)
+            jw = np.array(b.GetJointWeightsPrimvar().Get(), dtype=np.float64).reshape(-1, k)
+            assert ji.shape == jw.shape == (len(rest_pts), k)
+            ours = lbs_numpy(rest_pts, ji, jw, skin)
+            ours = ours @ rig_t.root_matrix[:3, :3].T + rig_t.root_matrix[:3, 3]
+            want = baked_pts[prim.GetName()]
+            scale = max(1.0, float(np.abs(want).max()))
+            assert np.abs(ours - want).max() <= 1e-5 * scale, (prim.GetName(), t)
+            if t == 1.0:  # at rest, smooth skinning changes nothing: the rigid Xform form
+                assert np.abs(want - xform_rest[prim.GetName()]).max() <= 1e-5 * scale
+            elif np.abs(want - xform_rest[prim.GetName()]).max() > 1e-3:
+                compared += 1
+    assert compared >= 6  # the posed times do move the skin
 
 
 CUBEMAN = Path("/usr/share/inventor/data/models/robots/cubeMan.iv")
