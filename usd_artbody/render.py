@@ -1,10 +1,12 @@
 """Pictures of a stage: headless, shaded, faces coloured by their joint or faceset, with the
 skeleton drawn over. Uses matplotlib (Agg) for the drawing; we only project and shade.
 
-Meshes (and implicit Cubes) are gathered with their world transforms at the requested time,
-projected orthographically for a view (``front``, ``side``, ``top`` or ``three-quarter``),
-shaded with a Lambert term from a light at the camera, depth-sorted (painter's algorithm) and
-filled; joints are dots and links lines on top. Frames of a range make an animated GIF.
+Meshes and implicit Cubes, Spheres, Cylinders and Cones (tessellated by
+:func:`usd_artbody.readers.usd_meshes.implicit_shape`, as the geometry readers do) are gathered
+with their world transforms at the requested time, projected orthographically for a view
+(``front``, ``side``, ``top`` or ``three-quarter``), shaded with a Lambert term from a light at
+the camera, depth-sorted (painter's algorithm) and filled; joints are dots and links lines on
+top. Frames of a range make an animated GIF.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pxr import Usd, UsdGeom
 from usd_artbody import schema as S
 from usd_artbody.authoring import atomic_output, has_api
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.readers.usd_meshes import implicit_shape
 
 VIEWS = {  # azimuth about the up axis, elevation (degrees)
     "front": (0.0, 0.0),
@@ -29,10 +32,7 @@ VIEWS = {  # azimuth about the up axis, elevation (degrees)
     "three-quarter": (35.0, 20.0),
 }
 
-_CUBE_PTS = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
-_CUBE_FACES = np.array(
-    [[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1], [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]]
-)
+_IMPLICIT = ("Cube", "Sphere", "Cylinder", "Cone")
 
 
 def palette(key: str | int) -> tuple[float, float, float]:
@@ -60,7 +60,8 @@ def _joint_of(prim: Usd.Prim) -> Usd.Prim | None:
 
 
 def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
-    """Every visible Mesh and Cube prim in world space, with the colour asked for."""
+    """Every visible Mesh and implicit Cube/Sphere/Cylinder/Cone prim (tessellated) in world
+    space, with the colour asked for."""
     tc = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
     cache = UsdGeom.XformCache(tc)
     out = []
@@ -79,9 +80,11 @@ def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
                 continue
             pts = np.asarray(pts, dtype=np.float64)
             counts, idx = np.asarray(counts), np.asarray(idx)
-        elif prim.IsA(UsdGeom.Cube):
-            size = UsdGeom.Cube(prim).GetSizeAttr().Get(tc) or 2.0
-            pts, counts, idx = _CUBE_PTS * size, np.full(6, 4), _CUBE_FACES.reshape(-1)
+        elif prim.GetTypeName() in _IMPLICIT:
+            # Tessellated in the prim's space as the geometry readers do (the same shapes).
+            pts, counts, idx, params = implicit_shape(prim, tc)
+            if not all(np.isfinite(v) for v in params.values() if isinstance(v, float)):
+                continue
         else:
             continue
         world = pts @ m[:3, :3] + m[3, :3]
