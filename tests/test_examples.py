@@ -33,6 +33,33 @@ def test_robotcop_example(tmp_path: Path, capsys) -> None:
     assert validate(stage) == []
     assert stage.GetEndTimeCode() == 24
     assert (tmp_path / "robotcop.png").stat().st_size > 10_000
+    # It walks: at the keyed frames each ankle is on its stepping curve (placed by IK), and
+    # the feet stay level (their links keep the rest pitch within 2 degrees).
+    import json
+    import math
+
+    from tests.conftest import run_cli
+
+    sys.path.insert(0, str(REPO / "examples" / "robotcop"))
+    try:
+        from robotcop import step_target
+    finally:
+        sys.path.pop(0)
+    path = tmp_path / "robotcop.usda"
+    rest = {j["name"]: j for j in json.loads(run_cli("fk", path, "--json").out)}
+    seen = set()
+    for f in (0, 6, 12, 18):
+        at = {j["name"]: j for j in json.loads(run_cli("fk", path, "--time", str(f), "--json").out)}
+        for side, phase in (("l", 0.0), ("r", math.pi)):
+            ankle, _ = step_target(side, f, phase)
+            np.testing.assert_allclose(at[f"{side}_ankle"]["origin"], ankle, atol=1.0)  # mm
+            # pitch: the foot's link in the side (Y, Z) plane
+            foot = np.subtract(at[f"{side}_ankle"]["end"], at[f"{side}_ankle"]["origin"])[1:]
+            foot0 = np.subtract(rest[f"{side}_ankle"]["end"], rest[f"{side}_ankle"]["origin"])[1:]
+            cos = foot @ foot0 / np.linalg.norm(foot) / np.linalg.norm(foot0)
+            assert cos > math.cos(math.radians(2)), (f, side)
+            seen.add(round(at[f"{side}_ankle"]["origin"][1]))
+    assert max(seen) - min(seen) > 200  # the feet travel forward and back
 
 
 def test_cesiumman_example(tmp_path: Path, capsys) -> None:

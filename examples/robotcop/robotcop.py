@@ -1,5 +1,12 @@
 """robotcop.iv (SGI's inventor-data): bind its 90 unlabelled facesets to the 20-joint skeleton
-in robotcop_skeleton.json, key a seated "wave and kick", write the stage and pictures.
+in robotcop_skeleton.json, stand it up and key a walk, write the stage and a picture.
+
+The model sits (thighs forward, knees bent), so the walk is placed by inverse kinematics: at
+every other frame each ankle is sent to a point on a stepping curve under its hip (forward and
+back, lifted while it swings forward) and each wrist to a point beside the hip, swinging
+opposite; the ankles are keyed to keep the feet level. A walk in place, one cycle in 24
+frames. Its limits (robotcop_skeleton.json) are relative to the seated rest: the hips extend
+by up to 90 degrees and the knees straighten by up to 60, so it can stand.
 
     python examples/robotcop/robotcop.py [OUT_DIR]
 
@@ -19,6 +26,18 @@ from usd_artbody.commands import Editor
 
 HERE = Path(__file__).resolve().parent
 MODEL = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
+HIP_X = {"l": 84.0, "r": -153.0}  # mm, the hips' sideways positions (Z up, facing -Y)
+HAND_X = {"l": 240.0, "r": -275.0}
+
+
+def step_target(side: str, frame: int, phase: float) -> tuple[tuple, tuple]:
+    """Where the ankle and the wrist of *side* go at *frame*: the ankle 650 mm under the hip,
+    120 mm forward and back, lifted up to 60 mm while it moves forward; the wrist beside the
+    hip, swinging 90 mm the other way."""
+    a = 2 * math.pi * frame / 24 + phase
+    ankle = (HIP_X[side], 20 + 120 * math.cos(a), -650 + 60 * max(0.0, math.sin(a)))
+    wrist = (HAND_X[side], 20 - 90 * math.cos(a), -60.0)
+    return ankle, wrist
 
 
 def main(out_dir: str = "robotcop_out") -> dict[str, Path]:
@@ -32,12 +51,30 @@ def main(out_dir: str = "robotcop_out") -> dict[str, Path]:
         "bind", geometry=str(MODEL), no_calibrate=True, report_text=str(out / "binding_report.txt")
     )
     print(r.message)
-    for f in range(0, 25, 4):
-        s = math.sin(2 * math.pi * f / 24)
-        ed.run("key", joint="r_elbow", values=[-60 - 40 * s], time=f, interpolation="cubic")
-        ed.run("key", joint="r_shoulder", values=[0, 0, 20 * s], time=f, interpolation="cubic")
-        ed.run("key", joint="l_knee", values=[60 + 40 * s], time=f, interpolation="cubic")
-        ed.run("key", joint="head", values=[0, 0, 25 * s], time=f, interpolation="cubic")
+    for f in range(0, 25, 2):
+        for side, phase in (("l", 0.0), ("r", math.pi)):
+            ankle, wrist = step_target(side, f, phase)
+            ed.run(
+                "ik",
+                effector=f"{side}_ankle",
+                target=list(ankle),
+                root=f"{side}_hip",
+                point="origin",
+                time=f,
+                key=True,
+            )
+            hip = ed.body.joint(f"{side}_hip").dof_values(f)[1]
+            knee = ed.body.joint(f"{side}_knee").dof_values(f)[0]
+            ed.run("key", joint=f"{side}_ankle", values=[-(hip + knee), 0], time=f)
+            ed.run(
+                "ik",
+                effector=f"{side}_wrist",
+                target=list(wrist),
+                root=f"{side}_shoulder",
+                point="origin",
+                time=f,
+                key=True,
+            )
     ed.run("time-range", start=0, end=24, fps=24)
     files = {"stage": save_layer(layer, out / "robotcop.usda")}
     from usd_artbody.render import render
@@ -47,7 +84,7 @@ def main(out_dir: str = "robotcop_out") -> dict[str, Path]:
         out / "robotcop.png",
         time=6,
         view="three-quarter",
-        title="robotcop bound to its 20-joint skeleton (frame 6)",
+        title="robotcop bound to its 20-joint skeleton, walking (frame 6)",
     )
     print(f"wrote {files['stage']} and {files['picture']}")
     return files
