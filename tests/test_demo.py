@@ -22,6 +22,7 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         "demo.usdz",
         "binding_report.txt",
         "binding_report.json",
+        "candidate_table.png",
         "demo.png",
         "walk.gif",
     ):
