@@ -143,6 +143,36 @@ def test_paper_mode_bind_flags() -> None:
     assert split_paper(np.array([[0.09, 0.3, 0]]), skel, leg, 20).tolist() == [1]
 
 
+def test_paper_mode_flag_11_tests_y_after_x() -> None:
+    """Two fingers side by side: links along X (test X) overlapping on X, so flag 11 — the
+    elements matched along X are told apart along Y (the paper's reverse test)."""
+    from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+
+    spec = SkeletonSpec(
+        "Hand",
+        [
+            JointSpec("palm", None, (-0.5, 0.5, 0), "ball", tail=(0, 0.5, 0)),
+            JointSpec("upper", "palm", (0, 1, 0), "revolute", "Z", tail=(1, 1, 0)),
+            JointSpec("lower", "palm", (0.2, 0, 0), "revolute", "Z", tail=(1, 0, 0)),
+        ],
+    )
+    stage = Usd.Stage.CreateInMemory()  # kept alive while the body is read
+    skel = skeleton_array(Rig.from_body(build_body(stage, spec)))
+    fingers = np.array([skel.names.index("upper"), skel.names.index("lower")])
+    assert choose_bind_flag(skel, fingers) == 11
+    centres = np.array(
+        [
+            [0.5, 0.9, 0.0],  # inside both X intervals: Y says upper
+            [0.5, 0.1, 0.0],  # Y says lower
+            [0.5, 0.6, 0.0],  # between them, nearer upper (y = 1) than lower (y = 0)
+            [0.1, 0.4, 0.0],  # only upper's X interval [0, 1] holds x = 0.1: upper, whatever Y
+        ]
+    )
+    assert split_paper(centres, skel, fingers, 11).tolist() == [0, 1, 0, 0]
+    # With flag 10 (X only) the first three are ties on X, so Y plays no part.
+    assert split_paper(centres[3:], skel, fingers, 10).tolist() == [0]
+
+
 @pytest.mark.parametrize("mode", ["general", "paper"])
 def test_bind_writes_pieces_under_joints(tmp_path: Path, mode: str) -> None:
     stage = Usd.Stage.CreateNew(str(tmp_path / "bound.usda"))
