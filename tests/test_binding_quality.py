@@ -143,4 +143,5 @@ def test_cesiumman_figures() -> None:
     s = score(m.faceset, result.face_elements(0), truth, rig.parents)
     assert s.faces == 4672
     assert s.face_accuracy == pytest.approx(0.920, abs=0.002)
+    assert s.area_accuracy == pytest.approx(0.877, abs=0.002)
     assert s.neighbour_accuracy == pytest.approx(0.996, abs=0.002)
