@@ -83,8 +83,17 @@ def test_import_robotcop_counts(models: Path, tmp_path: Path) -> None:
     lo, hi = _world_bbox(stage, "/Robotcop/Geom")
     np.testing.assert_allclose(lo, [-305.5, -644.8, -481.8], atol=0.06)
     np.testing.assert_allclose(hi, [263.0, 222.6, 818.2], atol=0.06)
-    names = [p.GetName() for p in stage.GetPrimAtPath("/Robotcop/Geom").GetChildren()]
-    assert len(set(names)) == 90
+    prims = stage.GetPrimAtPath("/Robotcop/Geom").GetChildren()
+    assert len({p.GetName() for p in prims}) == 90
+    # Normals and colours as the reader gave them (robotcop's facesets all carry normals).
+    facesets = load_geometry(models / "robots" / "robotcop.iv")
+    for prim, fs in zip(prims, facesets, strict=True):
+        mesh = UsdGeom.Mesh(prim)
+        assert fs.normals is not None
+        assert mesh.GetNormalsInterpolation() == fs.normals_interpolation
+        np.testing.assert_allclose(np.array(mesh.GetNormalsAttr().Get()), fs.normals, atol=1e-6)
+        if fs.color is not None:
+            np.testing.assert_allclose(mesh.GetDisplayColorAttr().Get()[0], fs.color, atol=1e-6)
 
 
 @pytest.mark.parametrize(
