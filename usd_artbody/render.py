@@ -48,6 +48,7 @@ class _Geom:
     counts: np.ndarray
     indices: np.ndarray
     color: tuple[float, float, float]
+    path: str = ""  # the prim drawn
 
 
 def _joint_of(prim: Usd.Prim) -> Usd.Prim | None:
@@ -101,7 +102,7 @@ def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
         else:
             dc = UsdGeom.Gprim(prim).GetDisplayColorAttr().Get(tc)
             color = tuple(float(c) for c in dc[0]) if dc else (0.7, 0.7, 0.7)
-        out.append(_Geom(world, counts, idx, color))
+        out.append(_Geom(world, counts, idx, color, str(prim.GetPath())))
     return out
 
 

@@ -177,6 +177,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_allow_outside(p)
 
     p = sub.add_parser(
+        "export-mesh",
+        help="write the posed skin as plain meshes (glTF/GLB, OBJ, PLY, STL, OFF)",
+        description="write every visible mesh and implicit prim of the stage at one time code, "
+        "in world space, as a mesh file for tools that do not read USD: one named mesh per "
+        "piece (glTF nodes, OBJ objects; PLY, STL and OFF hold one mesh), display colours kept, "
+        "polygons triangulated; no skeleton or animation (use export-skel for a rig)",
+    )
+    p.add_argument("stage", metavar="STAGE")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.glb|.gltf|.obj|.ply|.stl|.off")
+    p.add_argument("--time", type=float, metavar="T", help="time code (default: default)")
+    _add_allow_outside(p)
+
+    p = sub.add_parser(
         "render",
         help="draw the stage to a PNG (or an animated GIF of a frame range)",
         description="draw the stage headless: shaded faces coloured by their joint (or "
@@ -681,6 +694,17 @@ def cmd_export_bvh(args) -> int:
     return 0
 
 
+def cmd_export_mesh(args) -> int:
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.mesh_export import export_meshes
+
+    stage = open_stage(args.stage, allow_outside=args.allow_outside)
+    n = export_meshes(stage, args.output, time=args.time)
+    when = "default time" if args.time is None else f"time {args.time:g}"
+    print(f"{args.output}: {n['meshes']} meshes, {n['triangles']} triangles at {when}")
+    return 0
+
+
 def cmd_edit(args) -> int:
     from usd_artbody.commands import registry
     from usd_artbody.frontends.script import format_command
@@ -793,6 +817,7 @@ _HANDLERS = {
     "check": cmd_check,
     "export-skeleton": cmd_export_skeleton,
     "export-bvh": cmd_export_bvh,
+    "export-mesh": cmd_export_mesh,
     "import": cmd_import,
     "export-skel": cmd_export_skel,
     "render": cmd_render,
