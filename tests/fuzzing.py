@@ -10,6 +10,8 @@ whose own layers are outside the count.
 from __future__ import annotations
 
 import shutil
+import signal
+import threading
 import time
 import tracemalloc
 import warnings
@@ -43,8 +45,37 @@ class Measured:
     peak: int
 
 
-def measure(fn: Callable[..., Any], *args: Any) -> Measured:
-    """Run ``fn(*args)`` under tracemalloc; exceptions are caught and returned."""
+WATCHDOG_SECONDS = 20.0
+"""An input still running after this long is stopped as a hang (the per-input time bounds the
+fuzzers assert are far lower: this is what makes a real hang fail instead of stalling CI)."""
+
+
+class Hang(Exception):
+    """Raised inside the code under test by the watchdog: the input did not finish."""
+
+
+def _watchdog(seconds: float):
+    """Arm SIGALRM to raise :class:`Hang` after *seconds* (main thread only); returns the
+    disarm function."""
+    if threading.current_thread() is not threading.main_thread() or seconds <= 0:
+        return lambda: None
+
+    def fire(signum, frame):
+        raise Hang(f"no result after {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+
+    def disarm() -> None:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+    return disarm
+
+
+def measure(fn: Callable[..., Any], *args: Any, watchdog: float = WATCHDOG_SECONDS) -> Measured:
+    """Run ``fn(*args)`` under tracemalloc and a watchdog; exceptions (a :class:`Hang`
+    included) are caught and returned."""
     started = not tracemalloc.is_tracing()
     if started:
         tracemalloc.start()
@@ -52,12 +83,15 @@ def measure(fn: Callable[..., Any], *args: Any) -> Measured:
     base = tracemalloc.get_traced_memory()[0]
     t0 = time.perf_counter()
     result = error = None
+    disarm = _watchdog(watchdog)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             result = fn(*args)
     except Exception as exc:  # returned to the caller, who decides what may escape
         error = exc
+    finally:
+        disarm()
     seconds = time.perf_counter() - t0
     peak = tracemalloc.get_traced_memory()[1] - base
     if started:
