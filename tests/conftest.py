@@ -4,15 +4,106 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
 
 import usd_artbody  # noqa: F401  (registers the schema plugin)
+from usd_artbody import authoring
 from usd_artbody.frontends import cli
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
+
+
+# -- the stage guard --------------------------------------------------------------------------
+# Every USD file the tool's atomic writer (usd_artbody.authoring.atomic_output: every saved
+# stage, export-skel, the demo, ...) renames into place during a test (its fixtures included)
+# is validated on the spot with usd_artbody.validation.validate; any error fails that test.
+# Stages a test writes itself with plain Usd/Sdf calls do not go through the writer. A test
+# that makes the tool write an invalid stage on purpose says so: @pytest.mark.writes_invalid_stage.
+GUARDED_SUFFIXES = (".usda", ".usdc", ".usdz", ".usd")
+OPT_OUT = "writes_invalid_stage"
+_guard: dict = {"item": None, "found": []}
+
+
+def validate_written(target: Path) -> list[str]:
+    """The validation errors of the stage file *target*, read afresh from disk.
+
+    It is read from a copy beside it (same folder: its relative asset paths resolve alike)
+    under a name no layer in Sdf's registry has, so what is checked is the bytes written,
+    not a layer of the same name still held in memory.
+    """
+    from pxr import Usd
+
+    from usd_artbody.validation import validate
+
+    fd, tmp = tempfile.mkstemp(prefix=".guard.", suffix=target.suffix, dir=target.parent)
+    os.close(fd)
+    try:
+        shutil.copyfile(target, tmp)
+        stage = Usd.Stage.Open(tmp)
+        if stage is None:
+            return [f"error: USD cannot open {target}"]
+        issues = [str(i).replace(tmp, str(target)) for i in validate(stage)]
+        del stage
+        return [i.replace(os.path.basename(tmp), target.name) for i in issues]
+    finally:
+        os.unlink(tmp)
+
+
+def _check_written(target: Path) -> None:
+    item = _guard["item"]
+    if target.suffix.lower() not in GUARDED_SUFFIXES:
+        return
+    if item is not None and item.get_closest_marker(OPT_OUT):
+        return
+    issues = validate_written(Path(target))
+    if issues:
+        _guard["found"].append((Path(target), issues))
+
+
+def pytest_configure(config) -> None:
+    config.addinivalue_line(
+        "markers",
+        f"{OPT_OUT}: the test makes the tool write a stage that fails validation on purpose "
+        "(the stage guard does not check it)",
+    )
+    authoring._renamed_into_place = _check_written
+
+
+def _guarded_phase(item, phase: str):
+    _guard["item"], _guard["found"] = item, []
+    try:
+        result = yield
+    finally:
+        found, _guard["found"], _guard["item"] = _guard["found"], [], None
+    if found:
+        lines = [f"{path}: {issue}" for path, issues in found for issue in issues]
+        pytest.fail(
+            f"the stage guard: the tool wrote {len(found)} stage(s) that fail validation "
+            f"(during {phase}):\n" + "\n".join(lines),
+            pytrace=False,
+        )
+    return result
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    return (yield from _guarded_phase(item, "setup"))
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    return (yield from _guarded_phase(item, "the test"))
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_teardown(item, nextitem):
+    return (yield from _guarded_phase(item, "teardown"))
 
 
 class CliResult:

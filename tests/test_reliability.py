@@ -29,6 +29,9 @@ def test_a_failed_write_leaves_the_previous_file_intact(tmp_path: Path, monkeypa
     target = tmp_path / "out.usda"
     layer = Sdf.Layer.CreateAnonymous(".usda")
     Sdf.CreatePrimInLayer(layer, "/A").specifier = Sdf.SpecifierDef
+    layer.defaultPrim = "A"  # a valid stage: the stage guard checks what save_layer writes
+    layer.pseudoRoot.SetInfo("upAxis", "Y")
+    layer.pseudoRoot.SetInfo("metersPerUnit", 1.0)
     save_layer(layer, target)
     before = target.read_bytes()
     Sdf.CreatePrimInLayer(layer, "/B").specifier = Sdf.SpecifierDef

@@ -120,6 +120,11 @@ def test_a_new_stage_and_the_cli_entry(tmp_path: Path, monkeypatch) -> None:
     r = run_cli("info", path)
     assert r.out.startswith("/Quadruped  body, 23 joints")
     # Undo in a later shell reaches back into the journal the first one saved.
+    # Undoing it leaves no body: 'save' refuses (an empty stage fails validation), on one
+    # line, and writes nothing; the shell exits 1 for the failed line.
+    before = path.read_bytes()
     monkeypatch.setattr("sys.stdin", io.StringIO("undo\nsave\n"))
     r = run_cli("shell", path)
-    assert r.code == 0 and "undid new-body --template quadruped" in r.out, r
+    assert r.code == 1 and "undid new-body --template quadruped" in r.out, r
+    assert f"{path}: not saved: the stage has no body" in r.err, r
+    assert path.read_bytes() == before

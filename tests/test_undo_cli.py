@@ -59,12 +59,14 @@ def test_undo_redo_across_runs_equals_undo_in_one_process(human_stage: Path) -> 
         r = run_cli("undo", human_stage)
         assert r.code == 0, r
         assert human_stage.read_text() == texts[k - 1], f"undo back to step {k - 1}"
-    r = run_cli("undo", human_stage)  # the first entry: new-body, from 'artbody new'
-    assert r.code == 0 and "undid new-body" in r.out, r
-    assert len(Sdf.Layer.OpenAsAnonymous(str(human_stage)).pseudoRoot.nameChildren) == 0
+    # The first entry, new-body from 'artbody new', is not undone into the file: the stage
+    # would have no body, and an empty stage fails validation. Nothing is written.
+    before = human_stage.read_bytes()
     r = run_cli("undo", human_stage)
-    assert r.code == 1 and "undo: nothing to undo" in r.err, r
-    r = run_cli("redo", human_stage, "-n", str(len(EDITS) + 1))
+    assert r.code == 1 and "not saved: the stage has no body" in r.err, r
+    assert len(r.err.strip().splitlines()) == 1 and not r.out, r
+    assert human_stage.read_bytes() == before == texts[0].encode()
+    r = run_cli("redo", human_stage, "-n", str(len(EDITS)))
     assert r.code == 0 and f"({len(EDITS) + 1} to undo, 0 to redo)" in r.out, r
     assert human_stage.read_text() == texts[-1]
     r = run_cli("redo", human_stage)

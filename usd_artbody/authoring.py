@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from pxr import Sdf, Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from usd_artbody.errors import ArtBodyError, InputError
 
@@ -109,6 +110,11 @@ def set_stage_metadata(
         stage.SetEndTimeCode(float(end))
 
 
+def _renamed_into_place(target: Path) -> None:
+    """Called with every file :func:`atomic_output` has just renamed into place (nothing to do
+    here; the test suite hooks it to validate every USD stage the tool writes)."""
+
+
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside *path*; on success rename it over *path*.
@@ -137,13 +143,55 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
         raise
+    _renamed_into_place(target)
+
+
+_URI = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
+
+
+def reanchored_for(layer: Sdf.Layer, target: str | os.PathLike[str]) -> Sdf.Layer:
+    """*layer* as it must be written to *target*: itself when it is anonymous or *target* is
+    in its own folder; else a copy whose relative asset paths (sublayers, references,
+    payloads, clips, asset-valued attributes: every one ``UsdUtils.ModifyAssetPaths`` visits)
+    are re-anchored at *target*'s folder, so they still lead to the same files.
+
+    A path is re-anchored when it is anchored to the layer (``./``, ``../``, or a search path
+    found beside the layer: ``Sdf.ComputeAssetPathRelativeToLayer`` makes it absolute); an
+    absolute path, a URI, a variable expression and a search path that is not found beside
+    the layer are left as they are. *layer* itself is never changed.
+    """
+    if layer.anonymous or not layer.realPath:
+        return layer
+    here = os.path.dirname(os.path.abspath(layer.realPath))
+    there = os.path.dirname(os.path.abspath(os.fspath(target)))
+    if os.path.realpath(here) == os.path.realpath(there):
+        return layer
+
+    def moved(asset: str) -> str:
+        if not asset or os.path.isabs(asset) or _URI.match(asset) or asset.startswith("`"):
+            return asset
+        anchored = Sdf.ComputeAssetPathRelativeToLayer(layer, asset)
+        if anchored == asset or not os.path.isabs(anchored):
+            return asset  # a search path not found beside the layer: resolved as before
+        rel = os.path.relpath(anchored, there).replace(os.sep, "/")
+        return rel if rel.startswith("../") else "./" + rel
+
+    copy = Sdf.Layer.CreateAnonymous(Path(layer.realPath).suffix or ".usda")
+    copy.TransferContent(layer)
+    UsdUtils.ModifyAssetPaths(copy, moved)
+    return copy
 
 
 def save_layer(layer: Sdf.Layer, path: str | os.PathLike[str]) -> Path:
-    """Export *layer* to *path* atomically (temporary file in the same folder, then rename)."""
+    """Export *layer* to *path* atomically (temporary file in the same folder, then rename).
+
+    Written to another folder than its own, its relative asset paths are re-anchored there
+    (:func:`reanchored_for`): the output leads to the same files the layer did.
+    """
     target = Path(path)
     if target.suffix.lower() not in (".usda", ".usdc", ".usd"):
         raise ArtBodyError(f"{target}: output must be .usda, .usdc or .usd")
+    layer = reanchored_for(layer, target)
     with atomic_output(target) as tmp:
         if not layer.Export(str(tmp)):
             raise ArtBodyError(f"{target}: USD could not write the layer")

@@ -102,10 +102,22 @@ def body_on_stage(
     for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond"):
         if src_layer.pseudoRoot.HasInfo(key):
             layer.pseudoRoot.SetInfo(key, src_layer.pseudoRoot.GetInfo(key))
+    for key, value in unstated_metadata(src).items():  # every stage we write states them
+        layer.pseudoRoot.SetInfo(key, value)
     if not copy_body_specs(src, body.path, layer):
         raise InputError(f"cannot copy the body {body.path}", ref)
     layer.defaultPrim = body.path.name
     return Body.find(stage, body.path)
+
+
+DEFAULT_METADATA = {"upAxis": "Y", "metersPerUnit": 1.0}
+
+
+def unstated_metadata(src: Usd.Stage) -> dict[str, object]:
+    """The stage metadata every written stage must state (``upAxis``, ``metersPerUnit``)
+    that *src*'s root layer leaves out, with the values USD assumes for it (Y, 1.0)."""
+    info = src.GetRootLayer().pseudoRoot
+    return {k: v for k, v in DEFAULT_METADATA.items() if not info.HasInfo(k)}
 
 
 def _single_layer(src: Usd.Stage, path: Sdf.Path) -> Sdf.Layer | None:

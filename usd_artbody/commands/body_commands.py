@@ -104,6 +104,7 @@ def new_body(
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(src_name), deep=True)
         body = body_on_stage(ctx.stage, from_file, allow_outside=bool(allow_outside))
         n = len(body.joints())
+        notes = _defaulted_metadata(from_file, bool(allow_outside))
     else:
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
         if from_file and from_file.lower().endswith(".bvh"):  # the body with its motion
@@ -111,9 +112,26 @@ def new_body(
         else:
             body = build_body(ctx.stage, spec, name)
         n = len(spec.joints)
+        notes = ""
     return Result(
-        f"created body {body.path} with {n} joints", {"body": str(body.path), "joints": n}
+        f"created body {body.path} with {n} joints{notes}",
+        {"body": str(body.path), "joints": n},
     )
+
+
+def _defaulted_metadata(from_file: str, allow_outside: bool) -> str:
+    """What the message says when a copied body stage stated no upAxis or metersPerUnit
+    (the copy states USD's defaults: every stage written carries both)."""
+    from usd_artbody.authoring import open_stage
+    from usd_artbody.skeleton_sources import unstated_metadata
+
+    missing = unstated_metadata(open_stage(from_file, allow_outside=allow_outside))
+    if not missing:
+        return ""
+    said = ", ".join(
+        f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in missing.items()
+    )
+    return f" ({Path(from_file).name} states no {' or '.join(missing)}: {said} assumed)"
 
 
 def _jointless_body(ctx) -> Body | None:

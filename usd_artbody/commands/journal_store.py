@@ -398,6 +398,7 @@ class EditSession:
         target = Path(out) if out is not None else self.path
         if target is None:
             raise CommandError("the stage has no file yet: save it to a path")
+        self._check_has_body(target)
         if backup and target.is_file():
             shutil.copy2(target, target.with_name(target.name + ".bak"))
         written = save_layer(self.stage.GetRootLayer(), target)
@@ -409,6 +410,21 @@ class EditSession:
         self.path, self.store = target, store
         self._saved = self._marker()
         return written
+
+    def _check_has_body(self, target: Path) -> None:
+        """Refuse to write a stage with no body (nothing made yet, or its creation undone): it
+        would be an empty layer, which fails validation (no defaultPrim, no upAxis), and
+        every stage the tool writes must pass it. Nothing is written."""
+        from usd_artbody.body import Body
+        from usd_artbody.errors import StageError
+
+        try:
+            Body.find(self.stage)
+        except StageError:
+            raise CommandError(
+                f"{target}: not saved: the stage has no body (none made yet, or its creation "
+                "undone) and an empty stage is not a valid USD stage; nothing written"
+            ) from None
 
     def _store_for(self, target: Path) -> JournalStore:
         if self.store is not None and _same_file(self.store.stage_path, target):
