@@ -292,7 +292,10 @@ def test_random_command_sequences_undo_redo(data) -> None:
     ed = Editor(stage)
     start = _text(ed)
     counter = [0]
-    for _ in range(data.draw(st.integers(50, 70))):
+    wanted = data.draw(st.integers(50, 70))  # commands that land (undo/redo and failures aside)
+    landed = steps = 0
+    while landed < wanted and steps < 400:
+        steps += 1
         name, params = _random_command(data, ed, counter)
         if name == "undo":
             ed.undo()
@@ -303,9 +306,11 @@ def test_random_command_sequences_undo_redo(data) -> None:
         before = _text(ed)
         try:
             ed.run(name, **params)
+            landed += 1
         except ArtBodyError as exc:
             if _text(ed) != before:
                 pytest.fail(f"failed {name} {params} changed the layer: {exc}")
+    assert landed == wanted, (landed, steps)
     while ed.redo():  # the head of the history
         pass
     end = _text(ed)
