@@ -90,13 +90,17 @@ def usdskel_world(stage: Usd.Stage, frames: int) -> tuple[float, np.ndarray]:
     return elapsed, np.array([np.array(m) for m in out[:: max(1, frames // 200)]])
 
 
-def best_of(fn, repeat: int = 5) -> float:
+def timings(fn, repeat: int = 5) -> list[float]:
     times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return min(times)
+    return times
+
+
+def best_of(fn, repeat: int = 5) -> float:
+    return min(timings(fn, repeat))
 
 
 def main() -> None:
@@ -159,7 +163,8 @@ def main() -> None:
     values = rig.clamp(rng.uniform(-40, 40, size=rig.dof_offsets[-1]))
     hq, ht = rig.local_from_dofs(values)
     one_local = best_of(lambda: rig.world_matrices(hq, ht), 200)
-    one_dofs = best_of(lambda: rig.fk(values), 2000)
+    dofs_times = timings(lambda: rig.fk(values), 2000)
+    one_dofs, one_dofs_median = min(dofs_times), float(np.median(dofs_times))
     dm, rounds = rig._compiled()
     one_fast = best_of(lambda: dm.world_matrices_one(rounds, values, None), 2000)
     hsoa = (np.ascontiguousarray(hq.T[:, :, None]), np.ascontiguousarray(ht.T[:, :, None]))
@@ -181,7 +186,10 @@ def main() -> None:
     print(f"  (layout conversion (F,n,4)->(4,n,F) float32   : {per(convert):8.2f} us/frame)")
     print("one 20-joint pose (human20):")
     print(f"  Rig.world_matrices from local transforms      : {one_local * 1e6:8.1f} us")
-    print(f"  Rig.fk from DOF values (world matrices copy)  : {one_dofs * 1e6:8.1f} us")
+    print(
+        f"  Rig.fk from DOF values (world matrices copy)  : {one_dofs * 1e6:8.1f} us best, "
+        f"{one_dofs_median * 1e6:.1f} us median of 2000"
+    )
     print(f"  DofMap.world_matrices_one (Rig.fk's core)     : {one_fast * 1e6:8.1f} us")
     print(f"  propagate_rigid, one frame                    : {one_rigid * 1e6:8.1f} us")
     ratio = usd_s / ours[np.float32]
