@@ -39,14 +39,17 @@ def lbs_numpy(
 
     Returns
     -------
-    (N, 3) or (F, N, 3) deformed points. The matrices are blended per point (one gather of
-    the flattened 3x4 rows and a weighted sum), then applied once.
+    (N, 3) or (F, N, 3) deformed points. The matrices are blended per point, then applied
+    once: for a few frames frame by frame (one gather of the flattened 3x4 rows and a weighted
+    sum), for more all frames at once (one weight-matrix product, :data:`_FRAMES_AT_ONCE`).
     """
     single = skin.ndim == 3
     s = skin[None] if single else skin
     p = np.asarray(points, dtype=np.float64)
     w = np.asarray(weights, dtype=np.float64)
     j = np.asarray(joint_indices)
+    if len(s) >= _FRAMES_AT_ONCE:
+        return _lbs_frames_at_once(p, j, w, s)
     x, y, z = p.T
     out = np.empty((len(s), len(p), 3))
     for f in range(len(s)):
@@ -56,6 +59,33 @@ def lbs_numpy(
         out[f, :, 1] = b[:, 4] * x + b[:, 5] * y + b[:, 6] * z + b[:, 7]
         out[f, :, 2] = b[:, 8] * x + b[:, 9] * y + b[:, 10] * z + b[:, 11]
     return out[0] if single else out
+
+
+_FRAMES_AT_ONCE = 4
+"""From this many frames on, :func:`lbs_numpy` blends all frames in one matrix product (measured
+on 100k points, 100 joints: 1 frame 23 vs 44 ms, 4 frames 100 vs 90 ms, 30 frames 722 vs 359
+ms, per-frame loop vs all at once)."""
+
+
+def _lbs_frames_at_once(p: np.ndarray, j: np.ndarray, w: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """LBS vectorised over points and frames: per block of points, the (points x joints)
+    weight matrix times every joint's 3x4 rows of every frame (one BLAS product), then the
+    blended matrices applied to the points."""
+    frames, n = s.shape[0], s.shape[1]
+    count = len(j)
+    rows = np.ascontiguousarray(s[:, :, :3, :].transpose(1, 0, 2, 3).reshape(n, frames * 12))
+    out = np.empty((frames, count, 3))
+    block = max(1024, min(32768, 2**22 // max(n, 12 * frames)))  # ~32 MiB of scratch
+    for a in range(0, count, block):
+        b = min(a + block, count)
+        c = b - a
+        flat = (np.arange(c)[:, None] * n + j[a:b]).reshape(-1)
+        weight = np.bincount(flat, weights=w[a:b].reshape(-1), minlength=c * n).reshape(c, n)
+        blend = (weight @ rows).reshape(c, frames, 3, 4)
+        out[:, a:b] = np.einsum("cfij,cj->fci", blend[..., :3], p[a:b]) + blend[..., 3].transpose(
+            1, 0, 2
+        )
+    return out
 
 
 def lbs(
