@@ -1,14 +1,22 @@
 """Scale: a 5,000,000-triangle humanoid mesh binds and exports (Xform form saved, UsdSkel form
-exported) within 4 GiB of memory. Prints times and the peak resident memory.
+exported) within 4 GiB of memory. Prints times and the peak resident memory, and exits 1 when
+a peak is over the limit.
+
+Two runs: in this process through the API, and as a user runs it: the model written to a
+binary PLY file, then ``artbody bind model.ply --skeleton human20 -o bound.usdc`` and
+``artbody export-skel`` as separate processes, each child's peak RSS measured
+(``RUSAGE_CHILDREN``).
 
 Run:  python benchmarks/bench_scale.py [--triangles N]
-Last line:  RESULT scale peak_gib=<peak RSS in GiB>
+Last line:  RESULT scale peak_gib=<largest peak RSS in GiB>
 """
 
 from __future__ import annotations
 
 import argparse
 import resource
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -50,12 +58,59 @@ def main() -> None:
         t4 = time.perf_counter()
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20  # KiB -> GiB
     print(f"{tris:,} triangles in {len(facesets)} facesets, 20 joints")
+    print("in process (API):")
     print(
         f"  generate {t1 - t0:6.1f} s | bind {t2 - t1:6.1f} s | write+save {t3 - t2:6.1f} s"
         f" | export UsdSkel {t4 - t3:6.1f} s"
     )
     print(f"  peak resident memory {peak:.2f} GiB (limit 4 GiB)")
-    print(f"RESULT scale peak_gib={peak:.2f}")
+    cli_peak = cli_run(facesets)
+    worst = max(peak, cli_peak)
+    print(f"RESULT scale peak_gib={worst:.2f}")
+    if worst > 4.0:
+        sys.exit(1)
+
+
+def cli_run(facesets) -> float:
+    """The model as a binary PLY file, bound and exported by the ``artbody`` CLI in child
+    processes; returns the largest child's peak RSS (GiB)."""
+    import numpy as np
+    import trimesh
+
+    print("as a user runs it (artbody CLI on a PLY file):")
+    with tempfile.TemporaryDirectory() as tmp:
+        ply = Path(tmp) / "model.ply"
+        points, faces, base = [], [], 0
+        for fs in facesets:
+            points.append(fs.points)
+            faces.append(fs.triangulated() + base)
+            base += len(fs.points)
+        mesh = trimesh.Trimesh(np.concatenate(points), np.concatenate(faces), process=False)
+        mesh.export(str(ply), file_type="ply", encoding="binary")
+        print(f"  model.ply: {ply.stat().st_size / 2**20:.0f} MiB")
+        steps = [
+            [
+                "bind",
+                str(ply),
+                "--skeleton",
+                "human20",
+                "--no-calibrate",
+                "-o",
+                str(Path(tmp) / "bound.usdc"),
+            ],
+            ["export-skel", str(Path(tmp) / "bound.usdc"), "-o", str(Path(tmp) / "skel.usdc")],
+        ]
+        for argv in steps:
+            t0 = time.perf_counter()
+            subprocess.run(
+                [sys.executable, "-m", "usd_artbody.frontends.cli", *argv],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
+            print(f"  artbody {argv[0]:12s} {time.perf_counter() - t0:6.1f} s")
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 2**20
+    print(f"  largest child peak resident memory {peak:.2f} GiB (limit 4 GiB)")
+    return peak
 
 
 if __name__ == "__main__":
