@@ -100,6 +100,12 @@ def _qmul_into(
     out[3] += tmp
 
 
+# propagate_rigid: below this many frames one step per tree level (fewer numpy calls), else one
+# step per joint in frame blocks of about this many bytes per row.
+_MIN_JOINTWISE_FRAMES = 64
+_BLOCK_BYTES = 40_000
+
+
 def propagate_rigid(
     parents: np.ndarray,
     q: np.ndarray,
@@ -132,12 +138,33 @@ def propagate_rigid(
     dtype = q.dtype
     n, frames = q.shape[1], q.shape[2]
     parents = np.asarray(parents)
-    lv = level_index if level_index is not None else levels(parents)
     wq = np.empty((4, n, frames), dtype=dtype)
     wt = np.empty((3, n, frames), dtype=dtype)
     rq = np.array([1, 0, 0, 0] if root_q is None else root_q, dtype=dtype)
     rt = np.zeros(3, dtype=dtype) if root_t is None else np.asarray(root_t, dtype=dtype)
     s = dtype.type(root_scale)
+    if frames < _MIN_JOINTWISE_FRAMES:
+        lv = level_index if level_index is not None else levels(parents)
+        _propagate_levels(parents, lv, q, t, rq, rt, s, wq, wt)
+        return wq, wt
+    if len(parents) and (parents >= np.arange(len(parents))).any():
+        raise ValueError("parents must come before their children")
+    # Frame blocks of about _BLOCK_BYTES per row (a multiple of 16 frames), so that the
+    # per-joint scratch rows stay in cache.
+    blocks = -(-frames * dtype.itemsize // _BLOCK_BYTES)
+    step = -(-frames // blocks)
+    step = -(-step // 16) * 16
+    pl = parents.tolist()
+    for a in range(0, frames, step):
+        f = slice(a, a + step)
+        _propagate_joints(pl, q[:, :, f], t[:, :, f], rq, rt, s, wq[:, :, f], wt[:, :, f])
+    return wq, wt
+
+
+def _propagate_levels(parents, lv, q, t, rq, rt, s, wq, wt) -> None:
+    """One depth level of the tree per step (fewer numpy calls: the fast path for few frames)."""
+    dtype = q.dtype
+    frames = q.shape[2]
     for lvl in lv:
         k = len(lvl)
         tmp = np.empty((k, frames), dtype=dtype)
@@ -166,4 +193,84 @@ def propagate_rigid(
         wt[0, lvl] = ptx + vx + 2 * (pw * cx + ex)
         wt[1, lvl] = pty + vy + 2 * (pw * cy + ey)
         wt[2, lvl] = ptz + vz + 2 * (pw * cz + ez)
-    return wq, wt
+
+
+def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
+    """One joint per step, in topological order (the fast path for many frames).
+
+    Every operand is a row block of a few ``(F,)`` rows that stays in cache, and there is no
+    gather or scatter. Vector parts are kept as ``(x, y, z, x, y)`` so that the cyclically
+    shifted components a cross product needs are plain views (``[1:4]``, ``[2:5]``).
+    """
+    dtype = q.dtype
+    frames = q.shape[2]
+    A = np.empty((6, frames), dtype=dtype)  # parent world rotation (w, x, y, z, x, y)
+    W = np.empty((6, frames), dtype=dtype)  # this joint's world rotation, same layout
+    B = np.empty((5, frames), dtype=dtype)  # local rotation vector part (x, y, z, x, y)
+    V = B  # then: 2 * scale * local translation (x, y, z, x, y)
+    C = np.empty((5, frames), dtype=dtype)
+    E = np.empty((3, frames), dtype=dtype)
+    tmp = np.empty((3, frames), dtype=dtype)
+    vs = np.empty((3, frames), dtype=dtype) if s != 1 else None
+    s2 = dtype.type(2) * s
+    root = np.empty((6, 1), dtype=dtype)
+    root[:4, 0] = rq
+    root[4:, 0] = rq[1:3]
+    root_t = rt.reshape(3, 1)
+    mul, sub, add = np.multiply, np.subtract, np.add
+    prev = -2
+    for j, p in enumerate(parents):
+        if p < 0:
+            a = root
+            pt = root_t
+        else:
+            if p == prev:  # parent computed in the previous step: reuse its extended rows
+                A, W = W, A
+            else:
+                A[:4] = wq[:, p]
+                A[4:] = A[1:3]
+            a = A
+            pt = wt[:, p]
+        aw, avec, ayzx, azxy = a[0], a[1:4], a[2:5], a[3:6]
+        # rotation a * b: w = aw bw - a.b, vector = a x b + aw b + bw a
+        qj = q[:, j]
+        bw = qj[0]
+        B[:3] = qj[1:]
+        B[3:] = B[:2]
+        Wv = W[1:4]
+        mul(ayzx, B[2:5], out=Wv)
+        mul(azxy, B[1:4], out=tmp)
+        sub(Wv, tmp, out=Wv)
+        mul(aw, B[:3], out=tmp)
+        add(Wv, tmp, out=Wv)
+        mul(avec, bw, out=tmp)
+        add(Wv, tmp, out=Wv)
+        mul(avec, B[:3], out=tmp)
+        w0 = W[0]
+        mul(aw, bw, out=w0)
+        sub(w0, tmp[0], out=w0)
+        sub(w0, tmp[1], out=w0)
+        sub(w0, tmp[2], out=w0)
+        W[4:] = W[1:3]
+        wq[:, j] = W[:4]
+        # translation: pt + v + 2 (aw c + u x c) with c = u x v, as pt + v + aw c' + u x c'
+        # with c' = u x 2v (doubling is exact)
+        tj = t[:, j]
+        mul(tj, s2, out=V[:3])
+        V[3:] = V[:2]
+        if vs is not None:
+            mul(tj, s, out=vs)
+            tj = vs
+        c = C[:3]
+        mul(ayzx, V[2:5], out=c)
+        mul(azxy, V[1:4], out=tmp)
+        sub(c, tmp, out=c)
+        C[3:] = C[:2]
+        mul(ayzx, C[2:5], out=E)
+        mul(azxy, C[1:4], out=tmp)
+        sub(E, tmp, out=E)
+        mul(aw, c, out=tmp)
+        add(tmp, E, out=tmp)
+        add(tmp, tj, out=tmp)
+        add(tmp, pt, out=wt[:, j])
+        prev = j
