@@ -1,0 +1,49 @@
+"""The README's command tours run as written (in a fresh folder, with the repository's
+examples/ beside them) and leave valid stages."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from pxr import Usd
+
+from usd_artbody.validation import validate
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _blocks_after(heading_text: str) -> list[str]:
+    text = (REPO / "README.md").read_text()
+    start = text.index(heading_text)
+    end = text.find("\n## ", start + len(heading_text))
+    part = text[start : end if end > 0 else len(text)]
+    return re.findall(r"```sh\n(.*?)```", part, flags=re.S)
+
+
+@pytest.mark.parametrize("heading", ["## A short tour"])
+def test_readme_tour_runs(heading: str, tmp_path: Path) -> None:
+    if not Path("/usr/share/inventor/data/models/robots/robotcop.iv").is_file():
+        pytest.fail("inventor-data is not installed")
+    blocks = _blocks_after(heading)
+    assert len(blocks) == 2, "the tour and the binding walk-through"
+    (tmp_path / "examples").symlink_to(REPO / "examples")
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}")
+    for block in blocks:
+        r = subprocess.run(
+            ["bash", "-e", "-c", block], cwd=tmp_path, env=env, capture_output=True, text=True
+        )
+        assert r.returncode == 0, (block, r.stdout[-2000:], r.stderr[-2000:])
+    for name in ("human.usda", "bent.usda", "moved.usda", "robotcop.usda"):
+        stage = Usd.Stage.Open(str(tmp_path / name))
+        assert validate(stage) == [], name
+    robot = Usd.Stage.Open(str(tmp_path / "robotcop.usda"))
+    pieces = [p for p in robot.Traverse() if p.HasAttribute("artbody:sourceFaceIndices")]
+    assert len(pieces) >= 90
+    assert not robot.GetPrimAtPath("/Robotcop/Geom")  # the imported meshes became the pieces
+    for name in ("robotcop.usdz", "robotcop12.glb", "robotcop.png", "report.txt"):
+        assert (tmp_path / name).stat().st_size > 0, name
