@@ -17,6 +17,10 @@ from tests import usdview_standin
 from tests.conftest import run_cli
 from usd_artbody.commands import Editor
 
+REPO = Path(__file__).resolve().parents[1]
+CLIP = REPO / "examples" / "bvh" / "clip.bvh"  # a BVH walk with its joint-name map
+NAMES = REPO / "examples" / "bvh" / "names.json"
+
 # The sequence as script lines (the shell and the script read these; the CLI adds the stage).
 LINES = [
     "new-body --template human20",
@@ -27,6 +31,8 @@ LINES = [
     "key l_finger 30 --time 8",
     "pose l_elbow -45",
     "reparent l_finger l_elbow",
+    f"motion {CLIP} --map {NAMES} --start 20",
+    "ik --effector r_wrist --target 0.45 1.25 0.35 --time 6 --key",
     "delete #12",
     "undo",
     "undo",
@@ -55,6 +61,8 @@ def _python_api(tmp: Path) -> str:
     ed.run("key", joint="l_finger", values=[30], time=8)
     ed.run("pose", joint="l_elbow", values=[-45])
     ed.run("reparent", joint="l_finger", parent="l_elbow")
+    ed.run("motion", bvh=str(CLIP), map=str(NAMES), start=20)
+    ed.run("ik", effector="r_wrist", target=[0.45, 1.25, 0.35], time=6, key=True)
     ed.run("delete", joint="#12")
     ed.undo()
     ed.undo()
@@ -112,7 +120,9 @@ def _usdview(tmp: Path, host_cls) -> str:
             host.trigger("ArtBody", *item)
         finally:
             prompt.set_prompt(None)
-        assert "error" not in host.api.status[-1], host.api.status[-1]
+        last = host.api.status[-1]
+        assert not last.startswith(("ArtBody: error", "ArtBody: internal error")), last
+        assert "cancelled" not in last, last
 
     run(("Joints", "New Body..."), {"template": "human20"})
     run(
@@ -132,6 +142,13 @@ def _usdview(tmp: Path, host_cls) -> str:
     run(("Animation", "Set Key..."), {"values": [30]}, select=[finger], frame=8)
     run(("Pose", "Pose Joint..."), {"values": "-45", "time": ""}, select=[elbow], frame=8)
     run(("Joints", "Reparent Joint..."), {}, select=[finger, elbow])
+    run(("Animation", "Apply BVH Motion..."), {"bvh": str(CLIP), "map": str(NAMES), "start": 20})
+    run(
+        ("Pose", "Solve IK..."),
+        {"target": "0.45 1.25 0.35", "key": True},
+        select=["/Human/pelvis/spine2/chest/r_clavicle/r_shoulder/r_elbow/r_wrist"],
+        frame=6,
+    )
     run(("Joints", "Delete Joint..."), {"joint": "#12"})
     for item in ("Undo", "Undo", "Redo"):
         host.trigger("ArtBody", item)
@@ -150,6 +167,7 @@ def test_five_front_ends_give_the_same_root_layer(tmp_path: Path, usdview_host) 
     }
     reference = texts["python"]
     assert "l_finger" in reference and "spine2" in reference and "r_wrist" in reference
+    assert "artbody:keys:times" in reference  # the clip and the keyed IK reach are there
     for name, text in texts.items():
         assert text == reference, f"{name} differs from the Python API"
 
