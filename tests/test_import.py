@@ -11,6 +11,7 @@ from pxr import Usd, UsdGeom, UsdShade
 
 from tests.conftest import run_cli
 from usd_artbody.readers.geometry import load_geometry
+from usd_artbody.readers.meshes import MeshWarning
 from usd_artbody.validation import validate
 
 MODELS = Path("/usr/share/inventor/data/models")
@@ -144,12 +145,20 @@ def test_import_obj_and_gltf(tmp_path: Path) -> None:
     data = Path(__file__).resolve().parent / "data"
     for src, n in ((data / "meshes" / "groups.obj", None), (data / "gltf" / "CesiumMan.glb", 1)):
         out = tmp_path / f"{src.stem}.usda"
-        r = run_cli("import", src, "-o", out)
+        if src.suffix == ".obj":  # the CLI says the file's polyline is skipped
+            with pytest.warns(MeshWarning, match=r"groups.obj:line 32: skipped 'l' statements"):
+                r = run_cli("import", src, "-o", out)
+        else:
+            r = run_cli("import", src, "-o", out)
         assert r.code == 0, r
         stage = Usd.Stage.Open(str(out))
         assert validate(stage) == []
         prims = stage.GetDefaultPrim().GetChild("Geom").GetChildren()
-        facesets = load_geometry(src)
+        if src.suffix == ".obj":  # the file's polyline is said to be skipped, not dropped silently
+            with pytest.warns(MeshWarning, match=r"groups.obj:line 32: skipped 'l' statements"):
+                facesets = load_geometry(src)
+        else:
+            facesets = load_geometry(src)
         assert len(prims) == len(facesets) == (n or len(facesets))
         for prim, fs in zip(prims, facesets, strict=True):
             mesh = UsdGeom.Mesh(prim)

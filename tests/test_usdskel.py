@@ -105,7 +105,10 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
     rows = json.loads(run_cli("fk", out, "--json", "--time", "1").out)
     assert len(rows) == 3
     bound = tmp_path / "bound.usda"
-    r = run_cli("bind", src, "--skeleton", src, "-o", bound)
+    from usd_artbody.readers.usd_meshes import UsdMeshWarning
+
+    with pytest.warns(UsdMeshWarning, match=r"skipped 1 BasisCurves prim\(s\), first /Root/Curves"):
+        r = run_cli("bind", src, "--skeleton", src, "-o", bound)
     assert r.code == 0, r
     assert validate(Usd.Stage.Open(str(bound))) == []
 
