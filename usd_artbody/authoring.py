@@ -18,6 +18,7 @@ from typing import Any
 from pxr import Sdf, Usd, UsdGeom, UsdUtils
 
 from usd_artbody.errors import ArtBodyError, InputError
+from usd_artbody.progress import report
 
 XFORM_OP_ORDER = "xformOpOrder"
 
@@ -195,6 +196,7 @@ def save_layer(layer: Sdf.Layer, path: str | os.PathLike[str]) -> Path:
     with atomic_output(target) as tmp:
         if not layer.Export(str(tmp)):
             raise ArtBodyError(f"{target}: USD could not write the layer")
+    report(f"saved {target}")
     return target
 
 

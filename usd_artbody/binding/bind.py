@@ -26,6 +26,7 @@ from usd_artbody.binding.segmentation import (
 from usd_artbody.binding.split import SPLIT_MODES, choose_bind_flag, split_general, split_paper
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.faceset import FaceSet
+from usd_artbody.progress import report
 
 
 @dataclass(frozen=True)
@@ -133,16 +134,25 @@ def bind_facesets(
             f"{faces.names[i]}: touches no element box; bound to the nearest, {skel.names[j]}"
         )
     table.snapshot("overlapping test", "eq. 4 on faceset and element boxes")
+    report(
+        f"binding: overlapping test (eq. 4), {faces.count} facesets x {skel.count} elements, "
+        f"{int(table.table.sum())} candidates"
+    )
     # 3.3.2 grouping test
     details: list[dict] = []
     if opt.grouping:
         table.table, details = grouping_test(table.table, skel, faces)
         table.snapshot("grouping test", "bone in skin x skin on bone, see docs/binding.md")
+        report(f"binding: grouping test, {int(table.table.sum())} candidates left")
     # 3.3.3 connection test
     cases = connection_test(table.table)
     table.snapshot(
         "connection test",
         ", ".join(f"case {c} ({CASE_NAMES[c]}): {int(np.sum(cases == c))}" for c in (1, 2, 3)),
+    )
+    report(
+        "binding: connection test, "
+        + ", ".join(f"case {c}: {int(np.sum(cases == c))}" for c in (1, 2, 3))
     )
     # 3.3.4 faceset split and 3.3.5 binding
     pieces: list[Piece] = []
@@ -184,4 +194,5 @@ def bind_facesets(
             }
         )
     table.snapshot("faceset split", f"{len(splits)} faceset(s) split ({opt.mode} mode)")
+    report(f"binding: faceset split, {len(splits)} split, {len(pieces)} pieces")
     return BindResult(list(facesets), skel, cal, table, cases, pieces, details, splits, notes)

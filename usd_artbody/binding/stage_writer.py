@@ -23,6 +23,7 @@ from usd_artbody.mesh_authoring import (
     record_source,
     unique_names,
 )
+from usd_artbody.progress import report
 from usd_artbody.rig import Rig
 from usd_artbody.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate, quat_to_matrix
 
@@ -165,4 +166,5 @@ def write_binding(
         record_source(prim, fs, piece.faces, piece.case_name, piece.bind_flag)
         paths.append(path)
     UsdGeom.Imageable(body.prim)  # the body is a component model; its pieces are gprims
+    report(f"wrote {len(paths)} pieces under the joints")
     return paths

@@ -29,6 +29,7 @@ import numpy as np
 from usd_artbody import __version__
 from usd_artbody.commands.registry import ValueParser
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.progress import reporting, stderr_reporter
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
@@ -92,6 +93,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"usd-artbody {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="one line per finished step of long work on stderr (default: when stderr is a "
+        "terminal)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
@@ -635,7 +643,8 @@ def cmd_export_skel(args) -> int:
 def cmd_demo(args) -> int:
     from usd_artbody.demo import run_demo
 
-    files = run_demo(args.output, pictures=not args.no_pictures)
+    with reporting(None):  # the demo prints its own progress, one line per step
+        files = run_demo(args.output, pictures=not args.no_pictures)
     print("results:")
     for what, path in files.items():
         print(f"  {what:<10} {path}")
@@ -838,8 +847,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     handler = _HANDLERS.get(args.command, cmd_edit)
     np.set_printoptions(suppress=True)
+    show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
-        return handler(args)
+        with reporting(stderr_reporter() if show else None):
+            return handler(args)
     except ArtBodyError as exc:
         if args.verbose:
             raise

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from usd_artbody.errors import InputError
 from usd_artbody.faceset import FaceSet
+from usd_artbody.progress import report
 
 INVENTOR = (".iv", ".wrl", ".vrml")
 MESHES = (".obj", ".stl", ".ply", ".off", ".gltf", ".glb")
@@ -35,14 +36,20 @@ def load_geometry(path: str | os.PathLike[str], allow_outside: bool = False) -> 
     if ext in INVENTOR:
         from usd_artbody.readers.inventor import load_inventor
 
-        return load_inventor(p, allow_outside=allow_outside)
+        return _read(p, load_inventor(p, allow_outside=allow_outside))
     if ext in MESHES:
         from usd_artbody.readers.meshes import load_mesh_file
 
-        return load_mesh_file(p)
+        return _read(p, load_mesh_file(p))
     if ext in USD:
         from usd_artbody.readers.usd_meshes import load_usd_meshes
 
-        return load_usd_meshes(p, allow_outside=allow_outside)
+        return _read(p, load_usd_meshes(p, allow_outside=allow_outside))
     known = " ".join(INVENTOR + MESHES + USD)
     raise InputError(f"unknown geometry format {ext or '(none)'!r} (known: {known})", str(p))
+
+
+def _read(path: Path, facesets: list[FaceSet]) -> list[FaceSet]:
+    tris = sum(fs.triangle_count() for fs in facesets)
+    report(f"read {len(facesets)} facesets ({tris:,} triangles) from {path.name}")
+    return facesets
