@@ -217,15 +217,23 @@ class FaceSet:
         numpy.ndarray
             (M, 3) int32 indices into ``points``, M = :meth:`triangle_count`.
         """
-        counts = self.face_vertex_counts.astype(np.int64)
-        if len(counts) == 0:
-            return np.zeros((0, 3), dtype=np.int32)
-        if np.all(counts == 3):
-            return self.face_vertex_indices.reshape(-1, 3).copy()
-        starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
-        per_face = counts - 2
-        first = np.repeat(starts, per_face)
-        # k = 0 .. count-3 within each face
-        k = np.arange(int(per_face.sum())) - np.repeat(np.cumsum(per_face) - per_face, per_face)
-        corners = np.stack([first, first + k + 1, first + k + 2], axis=1)
-        return self.face_vertex_indices[corners]
+        return fan_triangles(self.face_vertex_counts, self.face_vertex_indices)
+
+
+def fan_triangles(counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """Fan-triangulate polygons given as USD face vertex counts and indices: face ``(v0, v1,
+    ..., vn)`` becomes ``(v0, v1, v2), (v0, v2, v3), ...``, winding kept. Returns (M, 3)
+    indices of *indices*' dtype."""
+    counts = np.asarray(counts).astype(np.int64)
+    indices = np.asarray(indices)
+    if len(counts) == 0:
+        return np.zeros((0, 3), dtype=indices.dtype if indices.size else np.int32)
+    if np.all(counts == 3):
+        return indices.reshape(-1, 3).copy()
+    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
+    per_face = np.maximum(counts - 2, 0)  # a face of fewer than 3 vertices gives none
+    first = np.repeat(starts, per_face)
+    # k = 0 .. count-3 within each face
+    k = np.arange(int(per_face.sum())) - np.repeat(np.cumsum(per_face) - per_face, per_face)
+    corners = np.stack([first, first + k + 1, first + k + 2], axis=1)
+    return indices[corners]

@@ -17,20 +17,9 @@ from pxr import Usd
 
 from usd_artbody.authoring import atomic_output
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.faceset import fan_triangles
 
 MESH_FORMATS = (".glb", ".gltf", ".obj", ".ply", ".stl", ".off")
-
-
-def _triangles(counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    counts = np.asarray(counts, dtype=np.int64)
-    indices = np.asarray(indices, dtype=np.int64)
-    starts = np.concatenate(([0], np.cumsum(counts)[:-1]))
-    per_face = np.maximum(counts - 2, 0)
-    first = np.repeat(starts, per_face)
-    k = np.arange(per_face.sum()) - np.repeat(np.cumsum(per_face) - per_face, per_face)
-    return np.stack(
-        [indices[first], indices[first + k + 1], indices[first + k + 2]], axis=1
-    ).astype(np.int64)
 
 
 def export_meshes(stage: Usd.Stage, out: str | Path, time: float | None = None) -> dict:
@@ -51,7 +40,7 @@ def export_meshes(stage: Usd.Stage, out: str | Path, time: float | None = None) 
     meshes = []
     used: set[str] = set()
     for g in geoms:
-        faces = _triangles(g.counts, g.indices)
+        faces = fan_triangles(g.counts, g.indices)
         rgba = np.array([*(round(255 * c) for c in g.color), 255], dtype=np.uint8)
         mesh = trimesh.Trimesh(
             vertices=np.asarray(g.points, dtype=np.float64),
