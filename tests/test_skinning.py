@@ -6,17 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from usd_artbody.rotations import quat_normalize, quat_to_matrix
+from usd_artbody.rotations import quat_normalize, rigid_matrix
 from usd_artbody.skinning import _FRAMES_AT_ONCE, lbs, lbs_numpy
-
-
-def _rigid(q: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """(n, 4, 4) row-vector matrices (USD's convention) of rotations q and translations t."""
-    m = np.zeros((len(q), 4, 4))
-    m[:, :3, :3] = quat_to_matrix(q)
-    m[:, 3, :3] = t
-    m[:, 3, 3] = 1
-    return m
 
 
 @pytest.mark.parametrize("frames", [1, _FRAMES_AT_ONCE - 1, _FRAMES_AT_ONCE, 9])
@@ -30,7 +21,9 @@ def test_numpy_lbs_equals_pixars_frame_by_frame(frames: int) -> None:
     w /= w.sum(axis=1, keepdims=True)
     skin = np.stack(
         [
-            _rigid(quat_normalize(rng.normal(size=(n_joints, 4))), rng.normal(size=(n_joints, 3)))
+            rigid_matrix(
+                quat_normalize(rng.normal(size=(n_joints, 4))), rng.normal(size=(n_joints, 3))
+            )
             for _ in range(frames)
         ]
     )
