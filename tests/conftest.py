@@ -155,3 +155,39 @@ def write_mannequin(folder: Path, name: str = "mannequin.usda") -> Path:
     author_facesets(stage, Sdf.Path("/Mannequin"), procedural_human())
     stage.SetDefaultPrim(stage.GetPrimAtPath("/Mannequin"))
     return save_layer(layer, folder / name)
+
+
+def write_bound_human(folder: Path) -> Path:
+    """``folder/bound.usda``: human20 bound to the procedural human (left arm one faceset, so
+    it splits), posed at time codes 1 (rest), 2 and 3, its root moved and turned; the
+    geometry it was bound from is ``folder/geo.usda``."""
+    from pxr import Sdf, Usd, UsdGeom
+
+    from usd_artbody.commands import Editor
+    from usd_artbody.mesh_authoring import author_facesets
+    from usd_artbody.sample_data import procedural_human
+
+    geo = folder / "geo.usda"
+    g = Usd.Stage.CreateNew(str(geo))
+    UsdGeom.SetStageUpAxis(g, "Y")
+    author_facesets(
+        g,
+        Sdf.Path("/Geom"),
+        procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}),
+    )
+    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
+    g.Save()
+    path = folder / "bound.usda"
+    stage = Usd.Stage.CreateNew(str(path))
+    ed = Editor(stage)
+    ed.run("new-body", template="human20")
+    ed.run("bind", geometry=str(geo))
+    for t, (elbow, shoulder, spine) in enumerate([(0, 0, 0), (-60, 20, 10), (-120, 45, -15)]):
+        ed.run("pose", joint="l_elbow", values=[elbow], time=t + 1)
+        ed.run("pose", joint="l_shoulder", values=[0, shoulder, shoulder], time=t + 1)
+        ed.run("pose", joint="spine", values=[spine, 0, spine], time=t + 1)
+    ed.run("set-root", translate=[0.5, 0, 0], rotate=[0, 30, 0])
+    stage.SetStartTimeCode(1)
+    stage.SetEndTimeCode(3)
+    stage.Save()
+    return path

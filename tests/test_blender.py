@@ -27,12 +27,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel
+from pxr import Gf, Usd, UsdGeom, UsdSkel
 
-from tests.conftest import run_cli
-from usd_artbody.commands import Editor
-from usd_artbody.mesh_authoring import author_facesets
-from usd_artbody.sample_data import procedural_human
+from tests.conftest import run_cli, write_bound_human
 
 # find_spec locates bpy without importing it into this (pxr) process.
 pytestmark = pytest.mark.skipif(
@@ -123,30 +120,7 @@ def _demo(tmp_path: Path) -> Path:
 
 def _human(tmp_path: Path) -> Path:
     """The Editor-built body of test_usdskel: rest at 1, posed at 2 and 3, a moved root."""
-    geo = tmp_path / "geo.usda"
-    g = Usd.Stage.CreateNew(str(geo))
-    UsdGeom.SetStageUpAxis(g, "Y")
-    author_facesets(
-        g,
-        Sdf.Path("/Geom"),
-        procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}),
-    )
-    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
-    g.Save()
-    path = tmp_path / "bound.usda"
-    stage = Usd.Stage.CreateNew(str(path))
-    ed = Editor(stage)
-    ed.run("new-body", template="human20")
-    ed.run("bind", geometry=str(geo))
-    for t, (elbow, shoulder, spine) in enumerate([(0, 0, 0), (-60, 20, 10), (-120, 45, -15)]):
-        ed.run("pose", joint="l_elbow", values=[elbow], time=t + 1)
-        ed.run("pose", joint="l_shoulder", values=[0, shoulder, shoulder], time=t + 1)
-        ed.run("pose", joint="spine", values=[spine, 0, spine], time=t + 1)
-    ed.run("set-root", translate=[0.5, 0, 0], rotate=[0, 30, 0])
-    stage.SetStartTimeCode(1)
-    stage.SetEndTimeCode(3)
-    stage.Save()
-    return path
+    return write_bound_human(tmp_path)
 
 
 # (source, rest frame, posed frames): the human's frame 1 is its rest pose; the demo walks

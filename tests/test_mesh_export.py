@@ -7,25 +7,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Sdf, Usd, UsdGeom
+from pxr import Usd, UsdGeom
 
-from tests.conftest import run_cli
+from tests.conftest import run_cli, write_mannequin
 from usd_artbody import schema as S
 from usd_artbody.authoring import has_api
 from usd_artbody.commands import Editor
-from usd_artbody.mesh_authoring import author_facesets
 from usd_artbody.readers.geometry import load_geometry
-from usd_artbody.sample_data import procedural_human
 
 
 @pytest.fixture(scope="module")
 def posed(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("mesh_export")
-    geo = folder / "geo.usda"
-    g = Usd.Stage.CreateNew(str(geo))
-    author_facesets(g, Sdf.Path("/Geom"), procedural_human())
-    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
-    g.Save()
+    geo = write_mannequin(folder)
     path = folder / "posed.usda"
     ed = Editor(Usd.Stage.CreateNew(str(path)))
     ed.run("new-body", template="human20")

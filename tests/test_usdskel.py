@@ -9,12 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel
+from pxr import Gf, Usd, UsdGeom, UsdSkel
 
-from tests.conftest import run_cli
+from tests.conftest import run_cli, write_bound_human
 from usd_artbody.commands import Editor
-from usd_artbody.mesh_authoring import author_facesets
-from usd_artbody.sample_data import procedural_human
 from usd_artbody.validation import validate
 
 
@@ -31,30 +29,7 @@ def _xform_world_points(stage: Usd.Stage, time) -> dict[str, np.ndarray]:
 
 @pytest.fixture
 def bound_human(tmp_path: Path) -> Path:
-    geo = tmp_path / "geo.usda"
-    g = Usd.Stage.CreateNew(str(geo))
-    UsdGeom.SetStageUpAxis(g, "Y")
-    author_facesets(
-        g,
-        Sdf.Path("/Geom"),
-        procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}),
-    )
-    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
-    g.Save()
-    path = tmp_path / "bound.usda"
-    stage = Usd.Stage.CreateNew(str(path))
-    ed = Editor(stage)
-    ed.run("new-body", template="human20")
-    ed.run("bind", geometry=str(geo))
-    for t, (elbow, shoulder, spine) in enumerate([(0, 0, 0), (-60, 20, 10), (-120, 45, -15)]):
-        ed.run("pose", joint="l_elbow", values=[elbow], time=t + 1)
-        ed.run("pose", joint="l_shoulder", values=[0, shoulder, shoulder], time=t + 1)
-        ed.run("pose", joint="spine", values=[spine, 0, spine], time=t + 1)
-    ed.run("set-root", translate=[0.5, 0, 0], rotate=[0, 30, 0])
-    stage.SetStartTimeCode(1)
-    stage.SetEndTimeCode(3)
-    stage.Save()
-    return path
+    return write_bound_human(tmp_path)
 
 
 def test_bake_skinning_reproduces_xform_form(bound_human: Path, tmp_path: Path) -> None:

@@ -7,23 +7,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from pxr import Sdf, Usd, UsdGeom, Vt
+from pxr import Usd, UsdGeom, Vt
 
-from tests.conftest import run_cli
+from tests.conftest import run_cli, write_mannequin
 from usd_artbody.commands import Editor
-from usd_artbody.mesh_authoring import author_facesets
-from usd_artbody.sample_data import procedural_human
 from usd_artbody.validation import validate
 
 
 @pytest.fixture(scope="module")
 def bound(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("validators")
-    geo = folder / "geo.usda"
-    g = Usd.Stage.CreateNew(str(geo))
-    author_facesets(g, Sdf.Path("/Geom"), procedural_human())
-    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
-    g.Save()
+    geo = write_mannequin(folder)
     path = folder / "bound.usda"
     ed = Editor(Usd.Stage.CreateNew(str(path)))
     ed.run("new-body", template="human20")
