@@ -22,9 +22,9 @@ from pxr import Usd
 import usd_artbody  # noqa: F401
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
-from usd_artbody.rig import Rig
-from usd_artbody.sample_data import tube_mesh
-from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec, build_body, load_template
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, build_body, load_template
+from usd_artbody.templates.sample_data import tube_mesh
 
 
 def human_with_fingers(extra: int) -> SkeletonSpec:

@@ -22,9 +22,9 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
 
 import usd_artbody  # noqa: F401
 from usd_artbody.kinematics import fk
-from usd_artbody.rig import Rig
-from usd_artbody.rotations import quat_normalize, quat_to_matrix
-from usd_artbody.skeleton_spec import build_body, load_template
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.kinematics.rotations import quat_normalize, quat_to_matrix
+from usd_artbody.model.skeleton_spec import build_body, load_template
 
 
 def make_tree(n: int, rng: np.random.Generator) -> np.ndarray:

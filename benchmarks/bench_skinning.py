@@ -14,8 +14,8 @@ import time
 import numpy as np
 from pxr import Gf, UsdSkel, Vt
 
-from usd_artbody.rotations import quat_normalize, rigid_matrix
-from usd_artbody.skinning import lbs, lbs_numpy
+from usd_artbody.binding.skinning import lbs, lbs_numpy
+from usd_artbody.kinematics.rotations import quat_normalize, rigid_matrix
 
 
 def best(fn, repeat: int = 7) -> float:

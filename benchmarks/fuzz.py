@@ -54,10 +54,10 @@ def mutate(data: bytes, rng: random.Random) -> bytes:
 
 
 def readers():
-    from usd_artbody.readers.bvh import load_bvh
-    from usd_artbody.readers.gltf import load_gltf_skin
-    from usd_artbody.readers.inventor import load_inventor
-    from usd_artbody.skeleton_spec import load_skeleton_file
+    from usd_artbody.formats.bvh import load_bvh
+    from usd_artbody.formats.gltf import load_gltf_skin
+    from usd_artbody.formats.inventor import load_inventor
+    from usd_artbody.model.skeleton_spec import load_skeleton_file
 
     inv = sorted((DATA / "inventor").glob("*.iv"))
     return [

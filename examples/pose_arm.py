@@ -12,7 +12,7 @@ from pxr import Usd
 
 from usd_artbody import Rig
 from usd_artbody.commands import Editor
-from usd_artbody.rig import read_local
+from usd_artbody.kinematics.rig import read_local
 
 HERE = Path(__file__).resolve().parent
 

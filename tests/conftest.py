@@ -12,17 +12,17 @@ from pathlib import Path
 import pytest
 
 import usd_artbody  # noqa: F401  (registers the schema plugin)
-from usd_artbody import authoring
 from usd_artbody.frontends import cli
+from usd_artbody.stage import authoring
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data"
 
 
 # -- the stage guard --------------------------------------------------------------------------
-# Every USD file the tool's atomic writer (usd_artbody.authoring.atomic_output: every saved
+# Every USD file the tool's atomic writer (usd_artbody.stage.authoring.atomic_output: every saved
 # stage, export-skel, the demo, ...) renames into place during a test (its fixtures included)
-# is validated on the spot with usd_artbody.validation.validate; any error fails that test.
+# is validated on the spot with usd_artbody.stage.validation.validate; any error fails that test.
 # Stages a test writes itself with plain Usd/Sdf calls do not go through the writer. A test
 # that makes the tool write an invalid stage on purpose says so: @pytest.mark.writes_invalid_stage.
 GUARDED_SUFFIXES = (".usda", ".usdc", ".usdz", ".usd")
@@ -39,7 +39,7 @@ def validate_written(target: Path) -> list[str]:
     """
     from pxr import Usd
 
-    from usd_artbody.validation import validate
+    from usd_artbody.stage.validation import validate
 
     fd, tmp = tempfile.mkstemp(prefix=".guard.", suffix=target.suffix, dir=target.parent)
     os.close(fd)
@@ -144,9 +144,9 @@ def write_mannequin(folder: Path, name: str = "mannequin.usda") -> Path:
     file in *folder*, as ``artbody demo`` writes it."""
     from pxr import Sdf, Usd, UsdGeom
 
-    from usd_artbody.authoring import save_layer
-    from usd_artbody.mesh_authoring import author_facesets
-    from usd_artbody.sample_data import procedural_human
+    from usd_artbody.stage.authoring import save_layer
+    from usd_artbody.stage.mesh_authoring import author_facesets
+    from usd_artbody.templates.sample_data import procedural_human
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     stage = Usd.Stage.Open(layer)
@@ -164,8 +164,8 @@ def write_bound_human(folder: Path) -> Path:
     from pxr import Sdf, Usd, UsdGeom
 
     from usd_artbody.commands import Editor
-    from usd_artbody.mesh_authoring import author_facesets
-    from usd_artbody.sample_data import procedural_human
+    from usd_artbody.stage.mesh_authoring import author_facesets
+    from usd_artbody.templates.sample_data import procedural_human
 
     geo = folder / "geo.usda"
     g = Usd.Stage.CreateNew(str(geo))

@@ -16,18 +16,18 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 
 from tests import usdview_standin
 from tests.conftest import run_cli
-from usd_artbody import schema as S
-from usd_artbody.authoring import has_api, save_layer
-from usd_artbody.body import Body
 from usd_artbody.commands import Editor
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.frontends.shell import Shell
-from usd_artbody.mesh_authoring import author_facesets
-from usd_artbody.rotations import matrix_to_quat, quat_mul
-from usd_artbody.sample_data import procedural_human
-from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
-from usd_artbody.validation import validate
+from usd_artbody.kinematics.rotations import matrix_to_quat, quat_mul
+from usd_artbody.model import schema as S
+from usd_artbody.model.body import Body
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
+from usd_artbody.stage.authoring import has_api, save_layer
+from usd_artbody.stage.mesh_authoring import author_facesets
+from usd_artbody.stage.validation import validate
+from usd_artbody.templates.sample_data import procedural_human
 
 LINES = ["import {geo}", "new-body --template human20", "bind --report-text {report}"]
 

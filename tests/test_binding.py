@@ -17,11 +17,11 @@ from usd_artbody.binding.segmentation import calibrate, element_boxes
 from usd_artbody.binding.split import choose_bind_flag, split_paper
 from usd_artbody.commands import Editor
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.faceset import FaceSet
-from usd_artbody.rig import Rig
-from usd_artbody.sample_data import _HUMAN_PARTS, _faceset, capsule, procedural_human
-from usd_artbody.skeleton_spec import build_body, load_template
-from usd_artbody.validation import validate
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.model.faceset import FaceSet
+from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.stage.validation import validate
+from usd_artbody.templates.sample_data import _HUMAN_PARTS, _faceset, capsule, procedural_human
 
 
 def _human_rig() -> Rig:
@@ -146,7 +146,7 @@ def test_paper_mode_bind_flags() -> None:
 def test_paper_mode_flag_11_tests_y_after_x() -> None:
     """Two fingers side by side: links along X (test X) overlapping on X, so flag 11 — the
     elements matched along X are told apart along Y (the paper's reverse test)."""
-    from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+    from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
     spec = SkeletonSpec(
         "Hand",
@@ -223,7 +223,7 @@ def test_bind_writes_pieces_under_joints(tmp_path: Path, mode: str) -> None:
 
 def _write_geometry(path: Path, facesets: list[FaceSet]) -> None:
     """Write facesets as a plain USD stage (Meshes in world space), through our authoring."""
-    from usd_artbody.mesh_authoring import author_facesets
+    from usd_artbody.stage.mesh_authoring import author_facesets
 
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, "Y")

@@ -10,7 +10,7 @@ import pytest
 from pxr import Sdf, Usd
 
 from tests.conftest import run_cli, write_mannequin
-from usd_artbody.body import Body
+from usd_artbody.model.body import Body
 
 
 def _specs(layer: Sdf.Layer, root: Sdf.Path) -> dict[str, object]:

@@ -23,14 +23,14 @@ from usd_artbody.animation.bvh_motion import (
     bvh_from_body,
     load_name_map,
 )
-from usd_artbody.body import Body
 from usd_artbody.commands import Editor
 from usd_artbody.errors import CommandError, InputError
-from usd_artbody.readers.bvh import dumps_bvh, load_bvh, parse_bvh
-from usd_artbody.rig import Rig, read_local
-from usd_artbody.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate
-from usd_artbody.skeleton_spec import build_body, load_template
-from usd_artbody.validation import validate
+from usd_artbody.formats.bvh import dumps_bvh, load_bvh, parse_bvh
+from usd_artbody.kinematics.rig import Rig, read_local
+from usd_artbody.kinematics.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate
+from usd_artbody.model.body import Body
+from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.stage.validation import validate
 
 BVH = DATA / "bvh"
 SINUSOIDAL = BVH / "fairmotion_sinusoidal.bvh"
@@ -353,7 +353,7 @@ def test_motion_transfers_world_rotations_exactly_without_limits(tmp_path: Path)
 def test_motion_on_the_same_skeleton_is_the_bvh_body(tmp_path: Path) -> None:
     """Retargeting onto a skeleton of the same proportions changes nothing: scale 1, and
     the result is the body a BVH file makes with its motion."""
-    from usd_artbody.skeleton_sources import skeleton_spec_of
+    from usd_artbody.formats.skeleton_sources import skeleton_spec_of
 
     made = Usd.Stage.Open(Sdf.Layer.CreateAnonymous(".usda"))
     ref = body_from_bvh(made, BVHIO)

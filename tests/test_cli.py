@@ -15,7 +15,7 @@ import pytest
 from pxr import Usd, UsdGeom
 
 from tests.conftest import run_cli
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 
 def test_new_info_json_contract(human_stage: Path) -> None:

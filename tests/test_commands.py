@@ -10,11 +10,11 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from pxr import Sdf, Usd, UsdGeom
 
-from usd_artbody import joint_types as jt
-from usd_artbody.body import Body
 from usd_artbody.commands import Editor, all_commands
 from usd_artbody.errors import ArtBodyError, CommandError, JointNotFound, LimitError
-from usd_artbody.validation import validate
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model.body import Body
+from usd_artbody.stage.validation import validate
 
 
 def _human(tmp_path: Path) -> Editor:

@@ -9,7 +9,7 @@ import numpy as np
 from pxr import Usd, UsdGeom
 
 from tests.conftest import run_cli
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 
 def test_demo_writes_everything(tmp_path: Path) -> None:
@@ -46,7 +46,7 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
     assert ": reached;" in line
     # The reach starts at the walk's end: before it, the chain joints the walk never keys
     # (clavicle, wrist) are at rest, not held at their reach keys.
-    from usd_artbody.body import Body
+    from usd_artbody.model.body import Body
 
     body = Body.find(stage)
     for name in ("r_clavicle", "r_wrist"):

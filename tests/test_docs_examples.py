@@ -10,7 +10,7 @@ import numpy as np
 from pxr import Usd
 
 from usd_artbody.frontends.cli_reference import render
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pxr import Usd
 
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -85,7 +85,7 @@ def test_legodog_example(tmp_path: Path, capsys) -> None:
             assert "ArtJointAPI" in joint.GetAppliedSchemas()
             name = prim.GetAttribute("artbody:sourceFaceset").Get()
             bound.setdefault(name, set()).add(joint.GetName())
-    from usd_artbody.readers.inventor import load_inventor
+    from usd_artbody.formats.inventor import load_inventor
 
     facesets = load_inventor(model)
     assert set(bound) == {f.name for f in facesets}
@@ -140,7 +140,7 @@ def test_bvh_example(tmp_path: Path, capsys) -> None:
     assert "mapped 17 joints" in out
     stage = Usd.Stage.Open(str(tmp_path / "human_with_clip.usda"))
     assert validate(stage) == []
-    from usd_artbody.readers.bvh import load_bvh
+    from usd_artbody.formats.bvh import load_bvh
 
     exported = load_bvh(tmp_path / "human20.bvh")
     assert len(exported.joints) == 20

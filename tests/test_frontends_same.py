@@ -49,7 +49,7 @@ def _empty_stage(path: Path) -> Path:
 def _python_api(tmp: Path) -> str:
     from pxr import Usd
 
-    from usd_artbody.authoring import save_layer
+    from usd_artbody.stage.authoring import save_layer
 
     path = _empty_stage(tmp / "api.usda")
     ed = Editor(Usd.Stage.Open(str(path)))

@@ -14,14 +14,14 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from usd_artbody.errors import InputError
-from usd_artbody.readers.gltf import (
+from usd_artbody.formats.gltf import (
     GltfError,
     GltfWarning,
     load_gltf_meshes,
     load_gltf_skin,
     node_local_matrix,
 )
-from usd_artbody.readers.meshes import load_mesh_file
+from usd_artbody.formats.meshes import load_mesh_file
 
 GLTF = Path(__file__).resolve().parent / "data" / "gltf"
 ERRORS = Path(__file__).resolve().parent / "data" / "meshes" / "errors"

@@ -13,8 +13,6 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd
 
-from usd_artbody import joint_types as jt
-from usd_artbody.body import Body
 from usd_artbody.errors import CommandError
 from usd_artbody.kinematics.ik import (
     Effector,
@@ -24,9 +22,11 @@ from usd_artbody.kinematics.ik import (
     solve_ik,
     solve_trajectory,
 )
-from usd_artbody.rig import Rig
-from usd_artbody.rotations import matrix_to_quat, quat_normalize, quat_to_matrix
-from usd_artbody.skeleton_spec import build_body, from_json, load_template
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.kinematics.rotations import matrix_to_quat, quat_normalize, quat_to_matrix
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model.body import Body
+from usd_artbody.model.skeleton_spec import build_body, from_json, load_template
 
 # The 7-DOF chain (also in benchmarks/bench_ik.py): shoulder ball 3 + elbow revolute 1 +
 # wrist universal 2 + hand revolute 1, every DOF limited. The upper arm is slightly bent at

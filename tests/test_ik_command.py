@@ -10,9 +10,9 @@ from pxr import Usd
 
 from tests.conftest import run_cli
 from usd_artbody.animation.keys import read_keys
-from usd_artbody.body import Body
 from usd_artbody.commands import Editor
-from usd_artbody.validation import validate
+from usd_artbody.model.body import Body
+from usd_artbody.stage.validation import validate
 
 
 def _end(stage_path: Path, joint: str, time: str | None = None) -> np.ndarray:

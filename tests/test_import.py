@@ -10,9 +10,9 @@ import pytest
 from pxr import Usd, UsdGeom, UsdShade
 
 from tests.conftest import run_cli
-from usd_artbody.readers.geometry import load_geometry
-from usd_artbody.readers.meshes import MeshWarning
-from usd_artbody.validation import validate
+from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.formats.meshes import MeshWarning
+from usd_artbody.stage.validation import validate
 
 MODELS = Path("/usr/share/inventor/data/models")
 

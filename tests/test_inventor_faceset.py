@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 
 
 def square_and_triangle() -> FaceSet:

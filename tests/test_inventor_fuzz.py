@@ -19,8 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.fuzzing import measure, memory_bound
-from usd_artbody.faceset import FaceSet
-from usd_artbody.readers.inventor import InventorError, load_inventor
+from usd_artbody.formats.inventor import InventorError, load_inventor
+from usd_artbody.model.faceset import FaceSet
 
 MODELS = Path("/usr/share/inventor/data/models")
 DATA = Path(__file__).resolve().parent / "data" / "inventor"

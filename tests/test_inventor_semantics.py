@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usd_artbody.faceset import FaceSet
-from usd_artbody.readers.inventor import (
+from usd_artbody.formats.inventor import (
     InventorError,
     InventorWarning,
     load_inventor,
     read_inventor_scene,
 )
+from usd_artbody.model.faceset import FaceSet
 
 DATA = Path(__file__).resolve().parent / "data" / "inventor"
 TRIANGLE = np.array([[1.0, 0, 0], [0, 1, 0], [0, 0, 1]])

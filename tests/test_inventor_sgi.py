@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usd_artbody.faceset import FaceSet
-from usd_artbody.readers.inventor import (
+from usd_artbody.formats.inventor import (
     InventorError,
     InventorWarning,
     load_inventor,
     read_inventor_scene,
 )
+from usd_artbody.model.faceset import FaceSet
 
 MODELS = Path("/usr/share/inventor/data/models")
 

@@ -12,10 +12,10 @@ from pxr import Usd
 from tests.conftest import run_cli
 from usd_artbody.animation.interpolation import JointKeys, evaluate
 from usd_artbody.animation.keys import read_keys, sample_times
-from usd_artbody.body import Body
 from usd_artbody.commands import Editor
 from usd_artbody.errors import CommandError
-from usd_artbody.validation import validate
+from usd_artbody.model.body import Body
+from usd_artbody.stage.validation import validate
 
 
 def _human(tmp_path: Path) -> Editor:

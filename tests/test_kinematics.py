@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom
 
-from usd_artbody import joint_types as jt
-from usd_artbody.body import Body
 from usd_artbody.kinematics import fk
-from usd_artbody.rig import Rig, read_local
-from usd_artbody.rotations import (
+from usd_artbody.kinematics.rig import Rig, read_local
+from usd_artbody.kinematics.rotations import (
     euler_to_quat,
     quat_normalize,
     quat_to_euler,
     quat_to_matrix,
     rigid_matrix,
 )
-from usd_artbody.skeleton_spec import build_body, from_json
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model.body import Body
+from usd_artbody.model.skeleton_spec import build_body, from_json
 
 
 def _planar_arm(stage: Usd.Stage) -> Body:

@@ -12,7 +12,7 @@ import pytest
 import trimesh
 
 from usd_artbody.errors import InputError
-from usd_artbody.readers.meshes import (
+from usd_artbody.formats.meshes import (
     MeshFileError,
     MeshWarning,
     face_corners,

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from pxr import Usd
 
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -15,8 +15,8 @@ from pxr import Sdf
 
 from tests.conftest import run_cli
 from tests.fuzzing import measure, memory_bound
-from usd_artbody.authoring import save_layer
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.stage.authoring import save_layer
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -132,7 +132,7 @@ _FUZZ = settings(
 @_FUZZ
 @given(data=st.data())
 def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
-    from usd_artbody.readers.bvh import load_bvh
+    from usd_artbody.formats.bvh import load_bvh
 
     src = (DATA / "bvh" / "fairmotion_sinusoidal.bvh").read_bytes()
     path = tmp_path / "m.bvh"
@@ -143,7 +143,7 @@ def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
 @_FUZZ
 @given(data=st.data())
 def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
-    from usd_artbody.readers.gltf import load_gltf_skin
+    from usd_artbody.formats.gltf import load_gltf_skin
 
     src = (DATA / "gltf" / "SimpleSkin.gltf").read_bytes()
     path = tmp_path / "m.gltf"
@@ -154,7 +154,7 @@ def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
 @_FUZZ
 @given(data=st.data())
 def test_mutated_skeleton_files_give_only_our_errors(data, tmp_path: Path) -> None:
-    from usd_artbody.skeleton_spec import load_skeleton_file
+    from usd_artbody.model.skeleton_spec import load_skeleton_file
 
     src = (
         Path(__file__).resolve().parents[1] / "usd_artbody" / "templates" / "human20.json"

@@ -14,7 +14,7 @@ import pytest
 from pxr import Usd
 
 import usd_artbody
-from usd_artbody import schema as S
+from usd_artbody.model import schema as S
 
 REPO = Path(__file__).resolve().parents[1]
 

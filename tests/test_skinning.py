@@ -1,13 +1,13 @@
 """Linear blend skinning in numpy, frame by frame and all frames at once, against Pixar's
-``UsdSkel.SkinPointsLBS`` (through :func:`usd_artbody.skinning.lbs`) frame by frame."""
+``UsdSkel.SkinPointsLBS`` (through :func:`usd_artbody.binding.skinning.lbs`) frame by frame."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from usd_artbody.rotations import quat_normalize, rigid_matrix
-from usd_artbody.skinning import _FRAMES_AT_ONCE, lbs, lbs_numpy
+from usd_artbody.binding.skinning import _FRAMES_AT_ONCE, lbs, lbs_numpy
+from usd_artbody.kinematics.rotations import quat_normalize, rigid_matrix
 
 
 @pytest.mark.parametrize("frames", [1, _FRAMES_AT_ONCE - 1, _FRAMES_AT_ONCE, 9])

@@ -9,7 +9,7 @@ import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.errors import InputError
-from usd_artbody.readers.usd_meshes import (
+from usd_artbody.formats.usd_meshes import (
     ROUND_SIDES,
     SPHERE_SLICES,
     SPHERE_STACKS,

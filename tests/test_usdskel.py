@@ -13,7 +13,7 @@ from pxr import Gf, Usd, UsdGeom, UsdSkel
 
 from tests.conftest import run_cli, write_bound_human
 from usd_artbody.commands import Editor
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 
 def _xform_world_points(stage: Usd.Stage, time) -> dict[str, np.ndarray]:
@@ -69,8 +69,8 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
     src = Path(__file__).resolve().parent / "data" / "usdskel" / "lbs.usda"
     out = tmp_path / "body.usda"
     assert run_cli("new", out, "--from", src).code == 0
-    from usd_artbody.body import Body
-    from usd_artbody.rig import Rig
+    from usd_artbody.kinematics.rig import Rig
+    from usd_artbody.model.body import Body
 
     stage = Usd.Stage.Open(str(out))
     rig = Rig.from_body(Body.find(stage))
@@ -80,7 +80,7 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
     rows = json.loads(run_cli("fk", out, "--json", "--time", "1").out)
     assert len(rows) == 3
     bound = tmp_path / "bound.usda"
-    from usd_artbody.readers.usd_meshes import UsdMeshWarning
+    from usd_artbody.formats.usd_meshes import UsdMeshWarning
 
     with pytest.warns(UsdMeshWarning, match=r"skipped 1 BasisCurves prim\(s\), first /Root/Curves"):
         r = run_cli("bind", src, "--skeleton", src, "-o", bound)
@@ -91,9 +91,9 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
 def test_import_lbs_matches_pixars_baked_points() -> None:
     """Pixar's lbs.usda imported as a body: our joint transforms and our skinned points at
     time codes 1..30 equal the points Pixar's C++ baked into lbs.baked.usda (<= 1e-5)."""
-    from usd_artbody.rig import Rig, read_local
-    from usd_artbody.skinning import lbs, lbs_numpy, skinning_matrices
-    from usd_artbody.usdskel import import_usdskel
+    from usd_artbody.binding.skinning import lbs, lbs_numpy, skinning_matrices
+    from usd_artbody.kinematics.rig import Rig, read_local
+    from usd_artbody.stage.usdskel import import_usdskel
 
     data = Path(__file__).resolve().parent / "data" / "usdskel"
     src = Usd.Stage.Open(str(data / "lbs.usda"))
@@ -186,9 +186,9 @@ def test_smooth_weights_export(bound_human: Path, tmp_path: Path) -> None:
     assert UsdSkel.BakeSkinning(UsdSkel.Root(b_stage.GetDefaultPrim()), Gf.Interval(1, 3))
     # Our own linear blend skinning of the exported weights, with our joints' matrices (Rig,
     # not UsdSkel's), equals Pixar's bake point for point at every time code.
-    from usd_artbody.body import Body
-    from usd_artbody.rig import Rig, read_local
-    from usd_artbody.skinning import lbs_numpy, skinning_matrices
+    from usd_artbody.binding.skinning import lbs_numpy, skinning_matrices
+    from usd_artbody.kinematics.rig import Rig, read_local
+    from usd_artbody.model.body import Body
 
     src = Usd.Stage.Open(str(bound_human))
     xform_rest = _xform_world_points(src, 1.0)  # time 1 is the rest pose
@@ -257,7 +257,7 @@ def test_bake_skinning_reproduces_kept_primitives(bound_cubeman: Path, tmp_path:
     """Implicit prims kept under joints are tessellated into skinned Meshes: Pixar's bake of
     the export has the Xform form's world boxes of those prims (BBoxCache) and their
     tessellated world points, at rest and posed."""
-    from usd_artbody.readers.usd_meshes import read_prim_facesets
+    from usd_artbody.formats.usd_meshes import read_prim_facesets
 
     xform = Usd.Stage.Open(str(bound_cubeman))
     cubes = [p for p in xform.Traverse() if p.IsA(UsdGeom.Cube)]

@@ -19,9 +19,9 @@ from pxr import Plug, Sdf, Tf, Usd, UsdGeom
 
 from tests import usdview_standin
 from tests.conftest import DATA, REPO, run_cli
-from usd_artbody.body import Body
 from usd_artbody.commands import all_commands
 from usd_artbody.commands.journal_store import journal_folder
+from usd_artbody.model.body import Body
 
 HUMAN_MAP = {"Hips": "pelvis", "Chest": "chest", "Head": "head", "LeftUpArm": "l_shoulder"}
 ARM = "/Human/pelvis/spine/chest/l_clavicle/l_shoulder"
@@ -107,8 +107,8 @@ def test_a_second_registration_is_a_duplicate(host_cls, tmp_path: Path) -> None:
 
 
 def _geometry(path: Path) -> Path:
-    from usd_artbody.mesh_authoring import author_facesets
-    from usd_artbody.sample_data import procedural_human
+    from usd_artbody.stage.mesh_authoring import author_facesets
+    from usd_artbody.templates.sample_data import procedural_human
 
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, "Y")

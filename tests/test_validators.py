@@ -11,7 +11,7 @@ from pxr import Usd, UsdGeom, Vt
 
 from tests.conftest import run_cli, write_mannequin
 from usd_artbody.commands import Editor
-from usd_artbody.validation import validate
+from usd_artbody.stage.validation import validate
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,8 @@ import pytest
 from pxr import Sdf, Usd, UsdGeom
 
 from tests.conftest import OPT_OUT, _check_written, run_cli, validate_written
-from usd_artbody import authoring
-from usd_artbody.authoring import reanchored_for, save_layer
+from usd_artbody.stage import authoring
+from usd_artbody.stage.authoring import reanchored_for, save_layer
 
 
 def _checked(path: Path, *extra: str) -> None:

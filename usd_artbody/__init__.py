@@ -11,11 +11,10 @@ Importing the package registers the schema plugin (``ArtBodyRootAPI``, ``ArtJoin
 
 from __future__ import annotations
 
-from usd_artbody import schema as _schema
+from usd_artbody.model import schema as _schema
 
 _schema.register()
 
-from usd_artbody.body import Body, Joint  # noqa: E402
 from usd_artbody.errors import (  # noqa: E402
     ArtBodyError,
     CommandError,
@@ -24,8 +23,9 @@ from usd_artbody.errors import (  # noqa: E402
     LimitError,
     StageError,
 )
-from usd_artbody.rig import Rig  # noqa: E402
-from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec, load_template  # noqa: E402
+from usd_artbody.kinematics.rig import Rig  # noqa: E402
+from usd_artbody.model.body import Body, Joint  # noqa: E402
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, load_template  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -12,8 +12,8 @@ from pathlib import Path
 
 from pxr import Sdf, Usd
 
-from usd_artbody.authoring import save_layer
 from usd_artbody.commands import Editor
+from usd_artbody.stage.authoring import save_layer
 
 HERE = Path(__file__).resolve().parent
 

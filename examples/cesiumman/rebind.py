@@ -12,13 +12,13 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, Usd
 
-from usd_artbody.authoring import save_layer
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.scoring import face_truth, score
 from usd_artbody.commands import Editor
-from usd_artbody.readers.gltf import load_gltf_skin
-from usd_artbody.rig import Rig
+from usd_artbody.formats.gltf import load_gltf_skin
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.stage.authoring import save_layer
 
 MODEL = Path(__file__).resolve().parents[2] / "tests" / "data" / "gltf" / "CesiumMan.glb"
 
@@ -40,7 +40,7 @@ def main(out_dir: str = "cesiumman_out") -> dict:
     print(f"CesiumMan re-bound: {s}")
     ed.run("bind", geometry=str(MODEL), no_calibrate=True)  # the same binding, on the stage
     path = save_layer(layer, out / "cesiumman.usda")
-    from usd_artbody.render import render
+    from usd_artbody.stage.render import render
 
     picture = render(stage, out / "cesiumman.png", view="three-quarter")
     return {"score": s, "stage": path, "picture": picture}

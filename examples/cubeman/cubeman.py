@@ -12,8 +12,8 @@ from pathlib import Path
 
 from pxr import Sdf, Usd
 
-from usd_artbody.authoring import save_layer
 from usd_artbody.commands import Editor
+from usd_artbody.stage.authoring import save_layer
 
 MODEL = Path("/usr/share/inventor/data/models/robots/cubeMan.iv")
 
@@ -31,7 +31,7 @@ def main(out_dir: str = "cubeman_out") -> dict:
     r = ed.run("ik", effector="lt_hand", target=target, root="lt_shoulder")
     print(r.message)
     path = save_layer(layer, out / "cubeman.usda")
-    from usd_artbody.render import render
+    from usd_artbody.stage.render import render
 
     picture = render(
         stage, out / "cubeman.png", view="three-quarter", title="cubeMan: left hand placed by IK"

@@ -22,8 +22,8 @@ from pathlib import Path
 
 from pxr import Sdf, Usd
 
-from usd_artbody.authoring import save_layer
 from usd_artbody.commands import Editor
+from usd_artbody.stage.authoring import save_layer
 
 HERE = Path(__file__).resolve().parent
 MODEL = Path("/usr/share/inventor/data/models/toys/legoDog.iv")
@@ -54,7 +54,7 @@ def main(out_dir: str = "legodog_out") -> dict[str, Path]:
         ed.run("key", joint="head", values=[0, 10 * s, 0], time=f, interpolation="cubic")
     ed.run("time-range", start=0, end=16, fps=24)
     files = {"stage": save_layer(layer, out / "legodog.usda")}
-    from usd_artbody.render import render
+    from usd_artbody.stage.render import render
 
     files["picture"] = render(
         stage,

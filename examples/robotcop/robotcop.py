@@ -21,8 +21,8 @@ from pathlib import Path
 
 from pxr import Sdf, Usd
 
-from usd_artbody.authoring import save_layer
 from usd_artbody.commands import Editor
+from usd_artbody.stage.authoring import save_layer
 
 HERE = Path(__file__).resolve().parent
 MODEL = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
@@ -77,7 +77,7 @@ def main(out_dir: str = "robotcop_out") -> dict[str, Path]:
             )
     ed.run("time-range", start=0, end=24, fps=24)
     files = {"stage": save_layer(layer, out / "robotcop.usda")}
-    from usd_artbody.render import render
+    from usd_artbody.stage.render import render
 
     files["picture"] = render(
         stage,

@@ -13,7 +13,8 @@ to one time sample per frame).
 Joint frames
 ------------
 A BVH joint's frame is parallel to the file's axes at rest; a body joint's frame has its +X
-along its link (:mod:`usd_artbody.skeleton_spec`). With ``O_j`` the body-space rest orientation
+along its link (:mod:`usd_artbody.model.skeleton_spec`). With ``O_j`` the body-space rest
+orientation
 of joint j's frame, ``R_j`` the BVH local rotation and ``t_j`` the BVH local translation of a
 frame, the body joint's local transform is::
 
@@ -24,7 +25,7 @@ which makes every joint's world position and ``world rotation * O_j^-1`` exactly
 world transform: forward kinematics on the stage reproduces the file (to float32, as USD
 stores quaternions and key values). DOF values are the Euler angles of ``restOrient^-1 *
 orient`` in the joint's rotation order (the channel order reversed,
-:attr:`usd_artbody.readers.bvh.BvhJoint.rotation_order`); they are not the file's numbers,
+:attr:`usd_artbody.formats.bvh.BvhJoint.rotation_order`); they are not the file's numbers,
 since they turn about the link frame's axes, and are unwrapped from frame to frame (no jumps
 of 360 degrees). :func:`bvh_from_body` inverts the mapping: ``R_j = O_parent * orient_j *
 O_j^-1``, Euler angles in each joint's rotation order, principal values (middle angle in
@@ -36,7 +37,7 @@ The body a BVH file makes
 Ball joints, the roots ``free`` (and any other joint that has position channels, so its
 translation is kept); joint names made valid prim names (``Tf.MakeValidIdentifier``, made
 unique); rest positions the summed OFFSETs; links toward the ``End Site`` for joints with one,
-else by :mod:`usd_artbody.link_estimation` (one child: to it; several: the chain's
+else by :mod:`usd_artbody.model.link_estimation` (one child: to it; several: the chain's
 continuation; a leaf: half its parent's link along the incoming direction). The stage is Y-up
 (BVH's convention) with ``metersPerUnit`` 1 unless told (BVH names no unit).
 
@@ -92,21 +93,18 @@ from typing import Any
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
-from usd_artbody import joint_types as jt
 from usd_artbody.animation.interpolation import JointKeys, evaluate
 from usd_artbody.animation.keys import extend_time_range, read_keys, write_keys
-from usd_artbody.body import Body, Joint
 from usd_artbody.errors import CommandError, InputError
-from usd_artbody.link_estimation import estimate_tails
-from usd_artbody.readers.bvh import (
+from usd_artbody.formats.bvh import (
     POSITION_CHANNELS,
     BvhFile,
     BvhJoint,
     load_bvh,
     write_bvh,
 )
-from usd_artbody.rig import Rig
-from usd_artbody.rotations import (
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.kinematics.rotations import (
     quat_about,
     quat_conj,
     quat_identity,
@@ -114,7 +112,10 @@ from usd_artbody.rotations import (
     quat_rotate,
     quat_to_euler,
 )
-from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec, build_body
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model.body import Body, Joint
+from usd_artbody.model.link_estimation import estimate_tails
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, build_body
 
 # -- the skeleton ------------------------------------------------------------------------------
 
@@ -277,7 +278,7 @@ def body_from_bvh(
     rig, rest_q, _ = _rest_frames(body)
     names = prim_names(bvh)
     order = [rig.names.index(n) for n in names]
-    from usd_artbody.authoring import set_stage_metadata
+    from usd_artbody.stage.authoring import set_stage_metadata
 
     set_stage_metadata(stage, time_codes_per_second=bvh.frame_rate)
     if bvh.frame_count == 0:
@@ -497,7 +498,7 @@ def apply_motion(
     ----------
     target
         An :class:`~usd_artbody.commands.Editor` (inside a command: the specs changed are
-        touched for undo), a :class:`~usd_artbody.body.Body`, or a stage (its body).
+        touched for undo), a :class:`~usd_artbody.model.body.Body`, or a stage (its body).
     bvh_path
         The BVH clip.
     name_map

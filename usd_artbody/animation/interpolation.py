@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from usd_artbody import joint_types as jt
 from usd_artbody.errors import CommandError
-from usd_artbody.rotations import quat_conj, quat_mul, quat_normalize
+from usd_artbody.kinematics.rotations import quat_conj, quat_mul, quat_normalize
+from usd_artbody.model import joint_types as jt
 
 INTERPOLATIONS = ("linear", "held", "cubic")
 

@@ -21,11 +21,11 @@ from collections.abc import Iterator
 import numpy as np
 from pxr import Sdf, Usd, Vt
 
-from usd_artbody import joint_types as jt
-from usd_artbody import schema as S
 from usd_artbody.animation.interpolation import JointKeys, evaluate, usd_reproduces
-from usd_artbody.authoring import clear_time_samples, set_attr
-from usd_artbody.body import ORIENT_OP, TRANSLATE_OP, Joint, write_local
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model import schema as S
+from usd_artbody.model.body import ORIENT_OP, TRANSLATE_OP, Joint, write_local
+from usd_artbody.stage.authoring import clear_time_samples, set_attr
 
 _VT = Sdf.ValueTypeNames
 
@@ -108,7 +108,7 @@ def write_samples(
 ) -> int:
     """Bulk-author local transforms as time samples: ``orient (F, n, 4)`` (w, x, y, z) and
     optionally ``translate (F, n, 3)`` for n joints at F times. The op specs must exist (see
-    :func:`usd_artbody.body.write_local`). Returns the number of samples written.
+    :func:`usd_artbody.model.body.write_local`). Returns the number of samples written.
 
     Values go to USD as whole arrays (``Vt.QuatfArray.FromNumpy``) and are set with one
     ``SetTimeSample`` call per sample driven from C (``map``), no Python loop body. Many

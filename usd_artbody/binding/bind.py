@@ -25,7 +25,7 @@ from usd_artbody.binding.segmentation import (
 )
 from usd_artbody.binding.split import SPLIT_MODES, choose_bind_flag, split_general, split_paper
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 from usd_artbody.progress import report
 
 

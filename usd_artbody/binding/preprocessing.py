@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 
 
 @dataclass
@@ -143,7 +143,8 @@ def faceset_array(facesets: list[FaceSet]) -> FacesetArray:
 
 
 def skeleton_array(rig, world: np.ndarray | None = None) -> SkeletonArray:
-    """The skeleton array of a :class:`~usd_artbody.rig.Rig` at rest (or given world matrices)."""
+    """The skeleton array of a :class:`~usd_artbody.kinematics.rig.Rig` at rest (or given world
+    matrices)."""
     if rig.count == 0:
         raise ArtBodyError("binding: the skeleton has no joints")
     w = rig.fk(rig.rest_dofs()) if world is None else world

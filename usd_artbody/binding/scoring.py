@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usd_artbody.binding.preprocessing import face_centres_and_areas
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 
 
 def face_truth(fs: FaceSet, joints: np.ndarray, weights: np.ndarray, n_joints: int) -> np.ndarray:

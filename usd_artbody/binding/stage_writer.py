@@ -11,21 +11,27 @@ from __future__ import annotations
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom
 
-from usd_artbody import schema as S
-from usd_artbody.authoring import set_attr
 from usd_artbody.binding.bind import BindResult
-from usd_artbody.body import Body, quatf, write_local
-from usd_artbody.faceset import FaceSet
-from usd_artbody.mesh_authoring import (
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.kinematics.rotations import (
+    matrix_to_quat,
+    quat_conj,
+    quat_mul,
+    quat_rotate,
+    quat_to_matrix,
+)
+from usd_artbody.model import schema as S
+from usd_artbody.model.body import Body, quatf, write_local
+from usd_artbody.model.faceset import FaceSet
+from usd_artbody.progress import report
+from usd_artbody.stage.authoring import set_attr
+from usd_artbody.stage.mesh_authoring import (
     LOOKS,
     _primitive_prim,
     author_mesh,
     record_source,
     unique_names,
 )
-from usd_artbody.progress import report
-from usd_artbody.rig import Rig
-from usd_artbody.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate, quat_to_matrix
 
 
 def _aim_keep_roll(direction: np.ndarray, old_rot: np.ndarray) -> np.ndarray:

@@ -16,8 +16,6 @@ from pathlib import Path
 
 from pxr import Sdf, Usd, UsdGeom
 
-from usd_artbody import schema as S
-from usd_artbody.authoring import atomic_output
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.report import dumps
@@ -26,9 +24,11 @@ from usd_artbody.binding.stage_writer import write_binding
 from usd_artbody.commands.geometry_commands import GEOM
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.mesh_authoring import read_facesets
-from usd_artbody.readers.geometry import load_geometry
-from usd_artbody.rig import Rig
+from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.kinematics.rig import Rig
+from usd_artbody.model import schema as S
+from usd_artbody.stage.authoring import atomic_output
+from usd_artbody.stage.mesh_authoring import read_facesets
 
 _PARAMS = [
     Param(
@@ -121,7 +121,7 @@ def _run(
             with atomic_output(path) as tmp:
                 Path(tmp).write_text(text(), encoding="utf-8")
     if report_picture:
-        from usd_artbody.render import render_candidate_table
+        from usd_artbody.stage.render import render_candidate_table
 
         render_candidate_table(result.table, report_picture)
     return body, result, options, replaced

@@ -12,15 +12,15 @@ from typing import Any
 import numpy as np
 from pxr import Gf, Sdf, UsdGeom, Vt
 
-from usd_artbody import joint_types as jt
-from usd_artbody import schema as S
 from usd_artbody.animation.keys import read_keys, write_keys
-from usd_artbody.authoring import clear_time_samples, set_attr
-from usd_artbody.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import CommandError, StageError
-from usd_artbody.rotations import euler_to_quat, quat_conj, quat_mul, quat_rotate
-from usd_artbody.skeleton_spec import TEMPLATES, build_body, load_template
+from usd_artbody.kinematics.rotations import euler_to_quat, quat_conj, quat_mul, quat_rotate
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model import schema as S
+from usd_artbody.model.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
+from usd_artbody.model.skeleton_spec import TEMPLATES, build_body, load_template
+from usd_artbody.stage.authoring import clear_time_samples, set_attr
 
 _VT = Sdf.ValueTypeNames
 _JOINT = Param(
@@ -82,7 +82,7 @@ def new_body(
 ) -> Result:
     if template and from_file:
         raise CommandError("new-body: give --template or --from, not both")
-    from usd_artbody.skeleton_sources import USD_EXT, body_on_stage, skeleton_spec_of
+    from usd_artbody.formats.skeleton_sources import USD_EXT, body_on_stage, skeleton_spec_of
 
     waiting = _jointless_body(ctx)
     if waiting is not None:
@@ -122,8 +122,8 @@ def new_body(
 def _defaulted_metadata(from_file: str, allow_outside: bool) -> str:
     """What the message says when a copied body stage stated no upAxis or metersPerUnit
     (the copy states USD's defaults: every stage written carries both)."""
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.skeleton_sources import unstated_metadata
+    from usd_artbody.formats.skeleton_sources import unstated_metadata
+    from usd_artbody.stage.authoring import open_stage
 
     missing = unstated_metadata(open_stage(from_file, allow_outside=allow_outside))
     if not missing:
@@ -146,9 +146,9 @@ def _jointless_body(ctx) -> Body | None:
 def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> Result:
     """new-body on a stage whose body has no joints yet (the geometry came first): the
     skeleton goes into that body, in the stage's units and up axis."""
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.skeleton_sources import skeleton_spec_of
-    from usd_artbody.skeleton_spec import author_skeleton, spec_from_body
+    from usd_artbody.formats.skeleton_sources import skeleton_spec_of
+    from usd_artbody.model.skeleton_spec import author_skeleton, spec_from_body
+    from usd_artbody.stage.authoring import open_stage
 
     if name and name != body.name:
         raise CommandError(
@@ -189,8 +189,8 @@ def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> R
 
 def body_name_of(path: str, allow_outside: bool = False) -> str:
     """Name of the body prim in a body stage."""
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.usdskel import find_skeleton
+    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.stage.usdskel import find_skeleton
 
     stage = open_stage(path, allow_outside=allow_outside)
     try:
@@ -377,7 +377,7 @@ def reparent(ctx, joint, parent) -> Result:
     if ctx.stage.GetPrimAtPath(dst):
         raise CommandError(f"reparent: a prim {dst} already exists")
     # Rest frames in body space, before the move.
-    from usd_artbody.rig import Rig
+    from usd_artbody.kinematics.rig import Rig
 
     rig = Rig.from_body(body)
     rq, rt = rig.rest_body_space()
@@ -476,7 +476,7 @@ def _reset_pose(ctx, j: Joint) -> None:
     with Sdf.ChangeBlock():
         for op in (TRANSLATE_OP, ORIENT_OP):
             clear_time_samples(layer, j.path.AppendProperty(op))
-    from usd_artbody.body import write_local
+    from usd_artbody.model.body import write_local
 
     write_local(layer, j.path, j.rest_orient, j.rest_translate)
 

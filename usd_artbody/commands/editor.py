@@ -22,10 +22,10 @@ from typing import Any
 
 from pxr import Sdf, Usd
 
-from usd_artbody.body import Body
 from usd_artbody.commands import registry
 from usd_artbody.commands.journal import Entry, Journal, Recorder
 from usd_artbody.errors import ArtBodyError, CommandError
+from usd_artbody.model.body import Body
 
 
 class Editor:

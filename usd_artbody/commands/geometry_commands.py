@@ -6,14 +6,14 @@ from pathlib import Path
 
 from pxr import Sdf, Tf, Usd, UsdGeom
 
-from usd_artbody.authoring import set_stage_metadata
-from usd_artbody.body import Body
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError, StageError
-from usd_artbody.faceset import FaceSet
-from usd_artbody.mesh_authoring import LOOKS, author_facesets
-from usd_artbody.readers.geometry import load_geometry
-from usd_artbody.rotations import up_axis_turn
+from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.kinematics.rotations import up_axis_turn
+from usd_artbody.model.body import Body
+from usd_artbody.model.faceset import FaceSet
+from usd_artbody.stage.authoring import set_stage_metadata
+from usd_artbody.stage.mesh_authoring import LOOKS, author_facesets
 
 GEOM = "Geom"
 
@@ -129,7 +129,7 @@ def _into_stage_units(
 def _usd_units(geometry: str) -> tuple[str | None, float | None]:
     """The up axis and metersPerUnit a USD geometry file states in its root layer (None for
     what it does not state, and for other formats, which carry no units)."""
-    from usd_artbody.readers.geometry import USD
+    from usd_artbody.formats.geometry import USD
 
     if Path(geometry).suffix.lower() not in USD:
         return None, None

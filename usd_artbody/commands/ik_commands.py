@@ -9,7 +9,7 @@ from usd_artbody.commands.animation_commands import key_joint
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import CommandError
 from usd_artbody.kinematics.ik import Effector, solve_ik
-from usd_artbody.rig import Rig, read_local
+from usd_artbody.kinematics.rig import Rig, read_local
 
 
 @command(

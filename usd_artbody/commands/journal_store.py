@@ -75,7 +75,7 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    from usd_artbody.authoring import atomic_output
+    from usd_artbody.stage.authoring import atomic_output
 
     with atomic_output(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
@@ -317,7 +317,7 @@ class EditSession:
     ) -> EditSession:
         """Open the stage file at *path* for editing (with its journal); its sublayers,
         references, payloads and clips stay inside its folder unless *allow_outside*."""
-        from usd_artbody.authoring import open_stage
+        from usd_artbody.stage.authoring import open_stage
 
         stage = open_stage(path, allow_outside=allow_outside)
         return cls(stage, path, journal=journal, strict=strict)
@@ -393,7 +393,7 @@ class EditSession:
 
         ``backup`` keeps a copy of the file being overwritten as ``FILE.bak``.
         """
-        from usd_artbody.authoring import save_layer
+        from usd_artbody.stage.authoring import save_layer
 
         target = Path(out) if out is not None else self.path
         if target is None:
@@ -415,8 +415,8 @@ class EditSession:
         """Refuse to write a stage with no body (nothing made yet, or its creation undone): it
         would be an empty layer, which fails validation (no defaultPrim, no upAxis), and
         every stage the tool writes must pass it. Nothing is written."""
-        from usd_artbody.body import Body
         from usd_artbody.errors import StageError
+        from usd_artbody.model.body import Body
 
         try:
             Body.find(self.stage)

@@ -82,7 +82,7 @@ def _add_allow_outside(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     from usd_artbody.commands import registry
-    from usd_artbody.skeleton_spec import TEMPLATES
+    from usd_artbody.model.skeleton_spec import TEMPLATES
 
     parser = _Parser(
         prog="artbody",
@@ -436,7 +436,7 @@ def info_lines(stage, time: float | None = None) -> list[str]:
     """The joint tree of the stage's body as ``artbody info`` prints it."""
     from pxr import UsdGeom
 
-    from usd_artbody.body import Body
+    from usd_artbody.model.body import Body
 
     body = Body.find(stage)
     joints = body.joints()
@@ -467,8 +467,8 @@ def info_lines(stage, time: float | None = None) -> list[str]:
 def cmd_info(args) -> int:
     from pxr import UsdGeom
 
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.body import Body
+    from usd_artbody.model.body import Body
+    from usd_artbody.stage.authoring import open_stage
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     if args.json:
@@ -489,9 +489,9 @@ def cmd_info(args) -> int:
 
 
 def cmd_fk(args) -> int:
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.body import Body
-    from usd_artbody.rig import Rig, read_local
+    from usd_artbody.kinematics.rig import Rig, read_local
+    from usd_artbody.model.body import Body
+    from usd_artbody.stage.authoring import open_stage
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     body = Body.find(stage)
@@ -519,8 +519,8 @@ def cmd_fk(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.validation import validate
+    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.stage.validation import validate
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     issues = validate(stage, include_warnings=args.warnings)
@@ -594,7 +594,7 @@ def _bind_new_stage(args) -> int:
     from usd_artbody.commands import registry
     from usd_artbody.commands.journal_store import EditSession
     from usd_artbody.frontends.script import format_command
-    from usd_artbody.skeleton_spec import TEMPLATES
+    from usd_artbody.model.skeleton_spec import TEMPLATES
 
     _check_record(args)
     session = EditSession.new(journal=not args.no_journal)
@@ -620,8 +620,8 @@ def _bind_new_stage(args) -> int:
 
 def cmd_bind_report(args) -> int:
     """The binding's dry run: read STAGE, print the report, write only the report files."""
-    from usd_artbody.authoring import open_stage
     from usd_artbody.commands import Editor, registry
+    from usd_artbody.stage.authoring import open_stage
 
     cmd = registry.get("bind-report")
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
@@ -631,8 +631,8 @@ def cmd_bind_report(args) -> int:
 
 
 def cmd_export_skel(args) -> int:
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.usdskel import export_usdskel
+    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.stage.usdskel import export_usdskel
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     out = export_usdskel(stage, args.output, smooth=args.smooth)
@@ -641,7 +641,7 @@ def cmd_export_skel(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from usd_artbody.demo import run_demo
+    from usd_artbody.frontends.demo import run_demo
 
     with reporting(None):  # the demo prints its own progress, one line per step
         files = run_demo(args.output, pictures=not args.no_pictures)
@@ -652,9 +652,9 @@ def cmd_demo(args) -> int:
 
 
 def cmd_render(args) -> int:
-    from usd_artbody.authoring import open_stage
     from usd_artbody.errors import CommandError
-    from usd_artbody.render import render
+    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.stage.render import render
 
     frames = None
     if args.frames:
@@ -678,9 +678,9 @@ def cmd_render(args) -> int:
 
 
 def cmd_export_skeleton(args) -> int:
-    from usd_artbody.authoring import atomic_output, open_stage
-    from usd_artbody.body import Body
-    from usd_artbody.skeleton_spec import spec_from_body
+    from usd_artbody.model.body import Body
+    from usd_artbody.model.skeleton_spec import spec_from_body
+    from usd_artbody.stage.authoring import atomic_output, open_stage
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     spec = spec_from_body(Body.find(stage))
@@ -692,9 +692,9 @@ def cmd_export_skeleton(args) -> int:
 
 def cmd_export_bvh(args) -> int:
     from usd_artbody.animation.bvh_motion import bvh_from_body
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.body import Body
-    from usd_artbody.readers.bvh import write_bvh
+    from usd_artbody.formats.bvh import write_bvh
+    from usd_artbody.model.body import Body
+    from usd_artbody.stage.authoring import open_stage
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     bvh = bvh_from_body(Body.find(stage))
@@ -704,8 +704,8 @@ def cmd_export_bvh(args) -> int:
 
 
 def cmd_export_mesh(args) -> int:
-    from usd_artbody.authoring import open_stage
-    from usd_artbody.mesh_export import export_meshes
+    from usd_artbody.formats.mesh_export import export_meshes
+    from usd_artbody.stage.authoring import open_stage
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
     n = export_meshes(stage, args.output, time=args.time)
@@ -796,7 +796,7 @@ def plugin_paths() -> tuple[list[Path], Path]:
     """The folders for ``PXR_PLUGINPATH_NAME`` (usdview plugin, schema plugin) and the one for
     ``PYTHONPATH`` (the folder above the ``usd_artbody`` package)."""
     import usd_artbody
-    from usd_artbody import schema
+    from usd_artbody.model import schema
 
     package = Path(usd_artbody.__file__).resolve().parent
     usdview = package / "frontends" / "usdview"

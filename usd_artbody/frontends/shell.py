@@ -344,7 +344,7 @@ class Shell(cmd.Cmd):
             return sorted(glob.glob(glob.escape(text) + "*"))
         if p.kind != "joint":
             return []
-        from usd_artbody.body import Body
+        from usd_artbody.model.body import Body
 
         try:
             joints = Body.find(self.session.stage).joints()

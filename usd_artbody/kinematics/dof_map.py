@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usd_artbody.rotations import AXIS_INDEX, quat_to_matrix
+from usd_artbody.kinematics.rotations import AXIS_INDEX, quat_to_matrix
 
 _EYE = np.eye(4)
 

@@ -36,14 +36,15 @@ Methods
     become weight ratios of 1000), clamped to its limits. Simple and robust, but it converges
     linearly: use it with loose tolerances.
 
-Units follow :mod:`usd_artbody.joint_types`: degrees and stage units. Target positions and
+Units follow :mod:`usd_artbody.model.joint_types`: degrees and stage units. Target positions and
 orientations are in world space (through the body prim's transform, which may carry a uniform
 scale). Orientations are quaternions ``(w, x, y, z)``. Orientation residuals (radians) are
 weighted by the chain length so that they compare with position residuals.
 
 The per-chain set-up (which DOFs move which effector, the constant factors of every DOF's local
 matrix, the propagation tables) is compiled once in an :class:`IKSolver`; :func:`solve_ik`
-caches solvers per rig, so it can be called in a loop (build a new :class:`~usd_artbody.rig.Rig`
+caches solvers per rig, so it can be called in a loop (build a new
+:class:`~usd_artbody.kinematics.rig.Rig`
 after editing a body, as for :meth:`Rig.fk`). :func:`solve_trajectory` solves many frames,
 each warm-started from the previous one.
 """
@@ -61,10 +62,10 @@ import numpy as np
 
 from usd_artbody.errors import CommandError
 from usd_artbody.kinematics.dof_map import jump_pointers
-from usd_artbody.rotations import AXIS_INDEX, quat_to_matrix
+from usd_artbody.kinematics.rotations import AXIS_INDEX, quat_to_matrix
 
 if TYPE_CHECKING:  # pragma: no cover
-    from usd_artbody.rig import Rig
+    from usd_artbody.kinematics.rig import Rig
 
 _DEG = math.pi / 180.0
 _METHODS = ("dls", "ccd")
@@ -202,7 +203,7 @@ class IKSolver:
     Parameters
     ----------
     rig
-        The body's :class:`~usd_artbody.rig.Rig`.
+        The body's :class:`~usd_artbody.kinematics.rig.Rig`.
     joints
         The effector joints (indices or names), in the order effectors will be given to
         :meth:`solve`; a joint may appear more than once (several points on one joint).
@@ -373,7 +374,7 @@ class IKSolver:
         self.lo, self.hi = lo[self.cols], hi[self.cols]
 
         # Reach of each chain (without the effector point): rigid lengths and slide ranges.
-        from usd_artbody import joint_types as jt
+        from usd_artbody.model import joint_types as jt
 
         self._reach_rigid = np.array(
             [sum(float(np.linalg.norm(rig.rest_translate[i])) for i in p[1:]) for p in paths]
@@ -1172,7 +1173,7 @@ def solve_ik(
     Parameters
     ----------
     rig
-        The body's :class:`~usd_artbody.rig.Rig`.
+        The body's :class:`~usd_artbody.kinematics.rig.Rig`.
     values0
         Start pose, a flat DOF vector ``(ndof,)`` (None: the rest pose). Values outside their
         limits are clamped first; DOFs that do not move keep their values.

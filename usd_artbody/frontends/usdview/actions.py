@@ -25,8 +25,6 @@ from typing import Any
 
 from pxr import Usd
 
-from usd_artbody import schema as S
-from usd_artbody.authoring import has_api
 from usd_artbody.commands import registry
 from usd_artbody.commands.journal_store import EditSession
 from usd_artbody.errors import ArtBodyError, CommandError
@@ -38,6 +36,8 @@ from usd_artbody.frontends.script import (
     run_parsed,
 )
 from usd_artbody.frontends.usdview import prompt
+from usd_artbody.model import schema as S
+from usd_artbody.stage.authoring import has_api
 
 MENU = "ArtBody"
 GROUPS = ("Joints", "Pose", "Animation", "Binding", "Export")
@@ -269,7 +269,7 @@ class ArtBodyPlugin:
         return str(base.with_name(base.stem + suffix))
 
     def _export_skel(self, api: Any) -> None:
-        from usd_artbody.usdskel import export_usdskel
+        from usd_artbody.stage.usdskel import export_usdskel
 
         smooth = prompt.Field("smooth", "smooth", "bool", "smooth weights (up to 4 influences)")
         got = self._ask_path(
@@ -286,9 +286,9 @@ class ArtBodyPlugin:
         self._status(api, f"exported the UsdSkel form to {out}")
 
     def _export_skeleton(self, api: Any) -> None:
-        from usd_artbody.authoring import atomic_output
-        from usd_artbody.body import Body
-        from usd_artbody.skeleton_spec import spec_from_body
+        from usd_artbody.model.body import Body
+        from usd_artbody.model.skeleton_spec import spec_from_body
+        from usd_artbody.stage.authoring import atomic_output
 
         path = self._ask_path(api, "Export Skeleton", self._beside(api, ".json"), "a .json file")
         if path is None:
@@ -300,8 +300,8 @@ class ArtBodyPlugin:
 
     def _export_bvh(self, api: Any) -> None:
         from usd_artbody.animation.bvh_motion import bvh_from_body
-        from usd_artbody.body import Body
-        from usd_artbody.readers.bvh import write_bvh
+        from usd_artbody.formats.bvh import write_bvh
+        from usd_artbody.model.body import Body
 
         path = self._ask_path(api, "Export BVH", self._beside(api, ".bvh"), "a .bvh file")
         if path is None:

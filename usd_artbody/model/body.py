@@ -7,7 +7,7 @@ is unique in its body and never reused, so an **id path** (root to node, the pap
 ObjIdPath) finds a node again after it was deleted and re-created by undo.
 
 Reads go through the composed Usd API; writes go through the Sdf API on the stage's edit
-target layer (see :mod:`usd_artbody.authoring`).
+target layer (see :mod:`usd_artbody.stage.authoring`).
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, Vt
 
-from usd_artbody import joint_types as jt
-from usd_artbody import schema as S
-from usd_artbody.authoring import has_api, prepend_api_schema, prim_spec, set_attr
 from usd_artbody.errors import CommandError, JointNotFound, StageError
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model import schema as S
+from usd_artbody.stage.authoring import has_api, prepend_api_schema, prim_spec, set_attr
 
 TRANSLATE_OP = "xformOp:translate"
 ORIENT_OP = "xformOp:orient"
@@ -274,7 +274,7 @@ class Body:
         time_codes_per_second: float = 24.0,
     ) -> Body:
         """Author a new body prim ``/<name>`` (defaultPrim, kind component) on the edit layer."""
-        from usd_artbody.authoring import set_stage_metadata
+        from usd_artbody.stage.authoring import set_stage_metadata
 
         _check_name(name)
         layer = stage.GetEditTarget().GetLayer()

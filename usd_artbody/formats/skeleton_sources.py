@@ -4,8 +4,8 @@
 - an ``artbody-skeleton`` JSON file;
 - a USD stage holding a body (its joints are copied), or a UsdSkel Skeleton;
 - an Inventor model whose hierarchy is a skeleton (the SGI robots: every ``X motion``
-  Separator a joint) — :mod:`usd_artbody.readers.inventor_skeleton`;
-- a glTF/GLB skin — :mod:`usd_artbody.readers.gltf`;
+  Separator a joint) — :mod:`usd_artbody.formats.inventor_skeleton`;
+- a glTF/GLB skin — :mod:`usd_artbody.formats.gltf`;
 - a BVH file — :mod:`usd_artbody.animation.bvh_motion`: :func:`body_on_stage` builds the body
   *with* the file's motion (one key per frame), :func:`skeleton_spec_of` gives the skeleton.
 """
@@ -16,10 +16,10 @@ from pathlib import Path
 
 from pxr import Sdf, Usd
 
-from usd_artbody.body import Body
 from usd_artbody.errors import InputError
-from usd_artbody.skeleton_spec import TEMPLATES, SkeletonSpec, build_body, load_skeleton_file
-from usd_artbody.skeleton_spec import load_template as _template
+from usd_artbody.model.body import Body
+from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec, build_body, load_skeleton_file
+from usd_artbody.model.skeleton_spec import load_template as _template
 
 USD_EXT = (".usd", ".usda", ".usdc", ".usdz")
 
@@ -41,26 +41,26 @@ def skeleton_spec_of(ref: str, allow_outside: bool = False) -> SkeletonSpec | No
     if ext == ".json":
         return load_skeleton_file(p)
     if ext in USD_EXT:
-        from usd_artbody.authoring import has_api, open_stage
-        from usd_artbody.schema import BODY_ROOT_API
+        from usd_artbody.model.schema import BODY_ROOT_API
+        from usd_artbody.stage.authoring import has_api, open_stage
 
         stage = open_stage(p, allow_outside=allow_outside)
         if any(has_api(prim, BODY_ROOT_API) for prim in stage.Traverse()):
             return None
-        from usd_artbody.usdskel import usdskel_skeleton_spec
+        from usd_artbody.stage.usdskel import usdskel_skeleton_spec
 
         return usdskel_skeleton_spec(stage)
     if ext in (".iv", ".wrl"):
-        from usd_artbody.readers.inventor_skeleton import inventor_skeleton
+        from usd_artbody.formats.inventor_skeleton import inventor_skeleton
 
         return inventor_skeleton(p, allow_outside=allow_outside).spec
     if ext in (".gltf", ".glb"):
-        from usd_artbody.readers.gltf_skeleton import gltf_skeleton_spec
+        from usd_artbody.formats.gltf_skeleton import gltf_skeleton_spec
 
         return gltf_skeleton_spec(p)
     if ext == ".bvh":
         from usd_artbody.animation.bvh_motion import body_name_for, bvh_skeleton_spec
-        from usd_artbody.readers.bvh import load_bvh
+        from usd_artbody.formats.bvh import load_bvh
 
         return bvh_skeleton_spec(load_bvh(p), body_name_for(p))
     raise InputError(f"unknown skeleton format {ext!r}", ref)
@@ -85,13 +85,13 @@ def body_on_stage(
         spec = skeleton_spec_of(ref, allow_outside)
     if spec is not None:
         return build_body(stage, spec, name)
-    from usd_artbody.authoring import has_api, open_stage
-    from usd_artbody.schema import BODY_ROOT_API
+    from usd_artbody.model.schema import BODY_ROOT_API
+    from usd_artbody.stage.authoring import has_api, open_stage
 
     src = open_stage(ref, allow_outside=allow_outside)
     if not any(has_api(prim, BODY_ROOT_API) for prim in src.Traverse()):
         # A UsdSkel stage: its skeleton, its animation as keys, its smooth skins.
-        from usd_artbody.usdskel import import_usdskel, write_smooth_skin
+        from usd_artbody.stage.usdskel import import_usdskel, write_smooth_skin
 
         imported = import_usdskel(src, stage)
         write_smooth_skin(stage, imported)

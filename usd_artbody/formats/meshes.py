@@ -15,7 +15,7 @@ triangulate polygons and put the triangles of a mixed file *before* the quads; i
 loader cannot read faces of differing sizes; its ASCII STL loader merges the vertices of a
 multi-solid file; garbage or truncated STL loads as an empty scene without an error. So
 OBJ, STL, PLY and OFF are parsed here with numpy, and glTF/GLB by
-:mod:`usd_artbody.readers.gltf`; the tests use trimesh as the independent reference (same
+:mod:`usd_artbody.formats.gltf`; the tests use trimesh as the independent reference (same
 vertex positions, same triangle counts, same triangles where a file has only triangles).
 
 Per format
@@ -64,7 +64,7 @@ from pathlib import Path
 import numpy as np
 
 from usd_artbody.errors import InputError
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 
 _MTL_DEFAULT_KD = (0.8, 0.8, 0.8)
 
@@ -128,7 +128,7 @@ def load_mesh_file(path: str | os.PathLike[str]) -> list[FaceSet]:
     ------
     InputError
         :class:`MeshFileError` for an unknown extension or a bad mesh file,
-        :class:`~usd_artbody.readers.gltf.GltfError` for a bad glTF file.
+        :class:`~usd_artbody.formats.gltf.GltfError` for a bad glTF file.
     """
     source = os.fspath(path)
     extension = Path(source).suffix.lower().lstrip(".")
@@ -1101,7 +1101,7 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
 
 def _load_gltf(path: str | os.PathLike[str]) -> list[FaceSet]:
     # imported here: gltf imports this module for unique_names
-    from usd_artbody.readers.gltf import load_gltf_meshes
+    from usd_artbody.formats.gltf import load_gltf_meshes
 
     return load_gltf_meshes(path)
 

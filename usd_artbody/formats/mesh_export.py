@@ -3,7 +3,7 @@ USD: every visible Mesh and implicit prim of the stage at one time code, in worl
 named mesh per prim (glTF nodes, OBJ objects; PLY, STL and OFF hold one mesh, so the pieces are
 concatenated), with its display colour. Written by trimesh's exporters, atomically.
 
-The geometry is what :func:`usd_artbody.render.gather` draws, so a file matches the pictures;
+The geometry is what :func:`usd_artbody.stage.render.gather` draws, so a file matches the pictures;
 polygons are fan-triangulated (glTF and STL hold triangles only). No skeleton or animation goes
 into these formats: for a rig that moves in a DCC use ``artbody export-skel`` (UsdSkel).
 """
@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd
 
-from usd_artbody.authoring import atomic_output
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.faceset import fan_triangles
+from usd_artbody.model.faceset import fan_triangles
+from usd_artbody.stage.authoring import atomic_output
 
 MESH_FORMATS = (".glb", ".gltf", ".obj", ".ply", ".stl", ".off")
 
@@ -27,7 +27,7 @@ def export_meshes(stage: Usd.Stage, out: str | Path, time: float | None = None) 
     extension picks the format (:data:`MESH_FORMATS`). Returns ``{"meshes", "triangles"}``."""
     import trimesh
 
-    from usd_artbody.render import gather
+    from usd_artbody.stage.render import gather
 
     out = Path(out)
     ext = out.suffix.lower()

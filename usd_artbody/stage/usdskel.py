@@ -27,15 +27,15 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
 
-from usd_artbody import schema as S
-from usd_artbody.authoring import atomic_output
-from usd_artbody.body import Body
+from usd_artbody.binding.skinning import smooth_weights
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.mesh_authoring import unique_names
-from usd_artbody.readers.usd_meshes import implicit_shape
-from usd_artbody.rig import Rig, read_local
-from usd_artbody.rotations import rigid_matrix
-from usd_artbody.skinning import smooth_weights
+from usd_artbody.formats.usd_meshes import implicit_shape
+from usd_artbody.kinematics.rig import Rig, read_local
+from usd_artbody.kinematics.rotations import rigid_matrix
+from usd_artbody.model import schema as S
+from usd_artbody.model.body import Body
+from usd_artbody.stage.authoring import atomic_output
+from usd_artbody.stage.mesh_authoring import unique_names
 
 
 def _gf_matrices(m: np.ndarray) -> Vt.Matrix4dArray:
@@ -103,7 +103,7 @@ def build_usdskel(
 ) -> Sdf.Path:
     """Write the UsdSkel form of *src*'s body into *dst*; returns the SkelRoot path.
 
-    ``smooth``: the bound pieces get smooth weights (:func:`usd_artbody.skinning.
+    ``smooth``: the bound pieces get smooth weights (:func:`usd_artbody.binding.skinning.
     smooth_weights`, up to 4 influences among the piece's joint, its parent and its children)
     instead of one rigid influence per point.
     """
@@ -288,9 +288,9 @@ def find_skeleton(stage: Usd.Stage) -> UsdSkel.Skeleton:
 def usdskel_skeleton_spec(stage: Usd.Stage):
     """A SkeletonSpec from a UsdSkel Skeleton: joints at their bind (else rest) positions in
     world space, links estimated from the joints and the stage's meshes
-    (:mod:`usd_artbody.link_estimation`)."""
-    from usd_artbody.link_estimation import estimate_tails
-    from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+    (:mod:`usd_artbody.model.link_estimation`)."""
+    from usd_artbody.model.link_estimation import estimate_tails
+    from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
     skel = find_skeleton(stage)
     where = f"{stage.GetRootLayer().identifier}: {skel.GetPath()}"
@@ -425,7 +425,7 @@ def import_usdskel(src: Usd.Stage, dst: Usd.Stage, name: str | None = None) -> I
     for j in spec.joints:
         if j.tail is not None:
             j.tail = tuple((inv_world[:3, :3] @ np.asarray(j.tail) + inv_world[:3, 3]).tolist())
-    from usd_artbody.skeleton_spec import build_body
+    from usd_artbody.model.skeleton_spec import build_body
 
     body = build_body(dst, spec)
     layer = body.layer
@@ -455,7 +455,7 @@ def import_usdskel(src: Usd.Stage, dst: Usd.Stage, name: str | None = None) -> I
             local[:, k] = (
                 ours_world[:, k] if p < 0 else np.linalg.inv(ours_world[:, p]) @ ours_world[:, k]
             )
-        from usd_artbody.rotations import matrix_to_quat
+        from usd_artbody.kinematics.rotations import matrix_to_quat
 
         q = matrix_to_quat(local[..., :3, :3])
         tr = local[..., :3, 3]

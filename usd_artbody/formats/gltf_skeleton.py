@@ -1,6 +1,6 @@
 """A skeleton spec from a glTF/GLB skin: joints at their bind positions in the skinned mesh's
 space (so skeleton and geometry line up without calibration), links estimated by
-:mod:`usd_artbody.link_estimation` from the joints and the mesh."""
+:mod:`usd_artbody.model.link_estimation` from the joints and the mesh."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 from pxr import Tf
 
-from usd_artbody.link_estimation import estimate_tails
-from usd_artbody.readers.gltf import GltfSkin, load_gltf_skin
-from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+from usd_artbody.formats.gltf import GltfSkin, load_gltf_skin
+from usd_artbody.model.link_estimation import estimate_tails
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
 
 def skin_points(skin: GltfSkin) -> np.ndarray:

@@ -1,5 +1,5 @@
 """Stage validation with ``pxr.UsdValidation``: core, UsdGeom, UsdSkel and the other
-validators that ship with usd-core, plus the project's own (:mod:`usd_artbody.validators`).
+validators that ship with usd-core, plus the project's own (:mod:`usd_artbody.stage.validators`).
 
 ``validate(stage)`` runs every registered validator and returns the errors (and, when asked,
 the warnings) as plain records; ``artbody check`` prints them.
@@ -27,7 +27,7 @@ class Issue:
 
 
 def _all_validators() -> list:
-    from usd_artbody.validators import register
+    from usd_artbody.stage.validators import register
 
     register()
     return list(UsdValidation.ValidationRegistry().GetOrLoadAllValidators())

@@ -6,10 +6,11 @@ are built for animation: a ``Separator`` labelled ``"<part> motion"`` is a joint
 that part's geometry next to the child ``"... motion"`` Separators. ``kitMan.iv`` says the same
 with node kits: each ``ShapeKit``/``SeparatorKit`` is a joint placed by its ``transform`` part,
 its ``shape`` is the part's geometry and its ``childList`` holds the child kits.
-:func:`inventor_skeleton` turns either form into a :class:`~usd_artbody.skeleton_spec.SkeletonSpec`
-and a ground-truth map from FaceSet (as :func:`~usd_artbody.readers.inventor.load_inventor`
+:func:`inventor_skeleton` turns either form into a
+:class:`~usd_artbody.model.skeleton_spec.SkeletonSpec`
+and a ground-truth map from FaceSet (as :func:`~usd_artbody.formats.inventor.load_inventor`
 returns them) to joint, walking the reader's own traversal
-(:func:`~usd_artbody.readers.inventor.traverse_inventor`), so node paths and matrices are the
+(:func:`~usd_artbody.formats.inventor.traverse_inventor`), so node paths and matrices are the
 reader's.
 """
 
@@ -23,16 +24,16 @@ from pathlib import Path
 import numpy as np
 
 from usd_artbody.errors import InputError
-from usd_artbody.faceset import FaceSet
-from usd_artbody.readers._inventor_tree import child_segment, field_segment
-from usd_artbody.readers.inventor import (
+from usd_artbody.formats._inventor_tree import child_segment, field_segment
+from usd_artbody.formats.inventor import (
     _KITS,
     _SEPARATORS,
     InventorNode,
     _transform_matrix,
     traverse_inventor,
 )
-from usd_artbody.skeleton_spec import JointSpec, SkeletonSpec
+from usd_artbody.model.faceset import FaceSet
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
 __all__ = ["InventorSkeleton", "inventor_skeleton"]
 
@@ -62,7 +63,7 @@ class InventorSkeleton:
     joint_paths
         Joint name -> node path of its motion Separator or kit.
     facesets
-        The FaceSets, exactly as :func:`~usd_artbody.readers.inventor.load_inventor` returns
+        The FaceSets, exactly as :func:`~usd_artbody.formats.inventor.load_inventor` returns
         them.
     """
 
@@ -267,7 +268,7 @@ def inventor_skeleton(
     path
         The ``.iv`` (or VRML 1.0) file.
     allow_outside
-        As for :func:`~usd_artbody.readers.inventor.load_inventor`.
+        As for :func:`~usd_artbody.formats.inventor.load_inventor`.
 
     Returns
     -------
@@ -282,12 +283,12 @@ def inventor_skeleton(
     ------
     InputError
         If the file has no motion Separators (nor nested joint kits), naming the file;
-        :class:`~usd_artbody.readers.inventor.InventorError` if it cannot be read.
+        :class:`~usd_artbody.formats.inventor.InventorError` if it cannot be read.
 
     Warns
     -----
     InventorWarning
-        As :func:`~usd_artbody.readers.inventor.load_inventor`.
+        As :func:`~usd_artbody.formats.inventor.load_inventor`.
 
     Notes
     -----
@@ -307,7 +308,7 @@ def inventor_skeleton(
     and everything above it applied, i.e. ``center + translation`` in the parent's frame;
     without such a Transform, the origin of the frame in effect at the Separator.
 
-    **Tails** (each joint's +X and link length, see :mod:`usd_artbody.skeleton_spec`). A
+    **Tails** (each joint's +X and link length, see :mod:`usd_artbody.model.skeleton_spec`). A
     joint with child joints aims at the child heading the most joints (the first in file
     order among equals), ignoring children at its own position: the chain goes on through the
     trunk (cubeMan's hips aim up the spine at the abdomen rather than sideways into a thigh;

@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom, UsdSkel, UsdValidation
 
-from usd_artbody import joint_types as jt
-from usd_artbody import schema as S
-from usd_artbody.authoring import has_api
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model import schema as S
+from usd_artbody.stage.authoring import has_api
 
 _E = UsdValidation.ValidationErrorType.Error
 
@@ -122,7 +122,7 @@ def joint_limits(stage: Usd.Stage, *_args) -> list:
 
 
 def pose_within_limits(stage: Usd.Stage, *_args) -> list:
-    from usd_artbody.body import Joint
+    from usd_artbody.model.body import Joint
 
     out = []
     for body in _bodies(stage):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 
 # Parts of the mannequin: (name, start, end, radius at start, radius at end), centimetres.
 # Left is +X. Tubes overlap a little at the joints, as modelled parts do.

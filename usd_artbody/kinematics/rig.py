@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from pxr import Usd
 
-from usd_artbody import joint_types as jt
 from usd_artbody.kinematics import fk
 from usd_artbody.kinematics.dof_map import DofMap, jump_pointers, propagate_jumping
-from usd_artbody.rotations import quat_normalize, rigid_matrix
+from usd_artbody.kinematics.rotations import quat_normalize, rigid_matrix
+from usd_artbody.model import joint_types as jt
 
 
 @dataclass
@@ -207,7 +207,7 @@ def read_local(body, rig: Rig, time: float | None = None) -> tuple[np.ndarray, n
     q = np.empty((rig.count, 4))
     t = np.empty((rig.count, 3))
     tc = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
-    from usd_artbody.body import Joint
+    from usd_artbody.model.body import Joint
 
     for i, p in enumerate(rig.paths):
         q[i], t[i] = Joint(stage.GetPrimAtPath(p)).local_transform(tc)

@@ -50,9 +50,9 @@ import numpy as np
 from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.errors import InputError
-from usd_artbody.faceset import FaceSet
-from usd_artbody.readers.meshes import face_corners, unique_names
-from usd_artbody.readers.usd_assets import open_input_stage
+from usd_artbody.formats.meshes import face_corners, unique_names
+from usd_artbody.formats.usd_assets import open_input_stage
+from usd_artbody.model.faceset import FaceSet
 
 SPHERE_SLICES = 24
 """Segments round the sphere's Z axis."""
@@ -91,7 +91,7 @@ def load_usd_meshes(
         The GeomSubset family that splits meshes (see the module docstring for the default).
     allow_outside
         Let the file's sublayers, references, payloads and clips lead outside its folder
-        (by default they are refused: :mod:`usd_artbody.readers.usd_assets`). Not used when
+        (by default they are refused: :mod:`usd_artbody.formats.usd_assets`). Not used when
         an open stage is given.
 
     Returns

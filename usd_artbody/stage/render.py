@@ -2,7 +2,7 @@
 skeleton drawn over. Uses matplotlib (Agg) for the drawing; we only project and shade.
 
 Meshes and implicit Cubes, Spheres, Cylinders and Cones (tessellated by
-:func:`usd_artbody.readers.usd_meshes.implicit_shape`, as the geometry readers do) are gathered
+:func:`usd_artbody.formats.usd_meshes.implicit_shape`, as the geometry readers do) are gathered
 with their world transforms at the requested time, projected orthographically for a view
 (``front``, ``side``, ``top`` or ``three-quarter``), shaded with a Lambert term from a light at
 the camera, depth-sorted (painter's algorithm) and filled; joints are dots and links lines on
@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from usd_artbody import schema as S
-from usd_artbody.authoring import atomic_output, has_api
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.readers.usd_meshes import implicit_shape
+from usd_artbody.formats.usd_meshes import implicit_shape
+from usd_artbody.model import schema as S
+from usd_artbody.stage.authoring import atomic_output, has_api
 
 VIEWS = {  # azimuth about the up axis, elevation (degrees)
     "front": (0.0, 0.0),
@@ -107,8 +107,8 @@ def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
 
 
 def _skeleton_lines(stage: Usd.Stage, time: float | None) -> list[tuple[np.ndarray, np.ndarray]]:
-    from usd_artbody.body import Body
-    from usd_artbody.rig import Rig, read_local
+    from usd_artbody.kinematics.rig import Rig, read_local
+    from usd_artbody.model.body import Body
 
     try:
         body = Body.find(stage)

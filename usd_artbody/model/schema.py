@@ -12,7 +12,7 @@ from pathlib import Path
 
 from pxr import Plug, Usd
 
-PLUGIN_DIR = Path(__file__).resolve().parent / "schema_plugin"
+PLUGIN_DIR = Path(__file__).resolve().parent.parent / "schema_plugin"
 
 BODY_ROOT_API = "ArtBodyRootAPI"
 JOINT_API = "ArtJointAPI"

@@ -1,4 +1,5 @@
-"""Open Inventor reader: ``.iv`` files (and VRML 1.0) to :class:`~usd_artbody.faceset.FaceSet`.
+"""Open Inventor reader: ``.iv`` files (and VRML 1.0) to
+:class:`~usd_artbody.model.faceset.FaceSet`.
 
 Pure Python and numpy. Reads ASCII Inventor V1.0, V2.0 and V2.1, ``#VRML V1.0 ascii`` (the same
 syntax), and binary V2.0 and V2.1 (not V1.0 binary: ``ivcat`` converts it).
@@ -46,7 +47,7 @@ Conventions
   determinant), baked into the world-space points, flips it. Primitives are always
   counter-clockwise before their transform.
 - **Primitives** (Cube, Sphere, Cylinder, Cone) are tessellated as documented in
-  :mod:`usd_artbody.readers._inventor_primitives` (12 / 200 / 64 / 48 triangles) and carry
+  :mod:`usd_artbody.formats._inventor_primitives` (12 / 200 / 64 / 48 triangles) and carry
   ``primitive = {"type", size fields, "matrix"}`` so a caller may keep them implicit.
   They take the first diffuse colour (Inventor's per-part colouring is not reproduced).
 - **File** (and VRML's ``WWWInline`` with a local name) reads the named file relative to the
@@ -83,13 +84,12 @@ from typing import IO, Any
 
 import numpy as np
 
-from usd_artbody.faceset import FaceSet
-from usd_artbody.readers import _inventor_primitives as primitives
-from usd_artbody.readers import _inventor_shapes as shapes
-from usd_artbody.readers._inventor_ascii import AsciiParser
-from usd_artbody.readers._inventor_binary import BinaryParser
-from usd_artbody.readers._inventor_nodes import SHAPE_TYPES
-from usd_artbody.readers._inventor_tree import (
+from usd_artbody.formats import _inventor_primitives as primitives
+from usd_artbody.formats import _inventor_shapes as shapes
+from usd_artbody.formats._inventor_ascii import AsciiParser
+from usd_artbody.formats._inventor_binary import BinaryParser
+from usd_artbody.formats._inventor_nodes import SHAPE_TYPES
+from usd_artbody.formats._inventor_tree import (
     MAX_DEPTH,
     InventorError,
     InventorNode,
@@ -99,6 +99,7 @@ from usd_artbody.readers._inventor_tree import (
     deep_recursion,
     field_segment,
 )
+from usd_artbody.model.faceset import FaceSet
 
 __all__ = [
     "MAX_DEPTH",

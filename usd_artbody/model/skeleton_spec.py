@@ -23,7 +23,7 @@ child; a leaf without a tail keeps its parent's orientation. The frame's roll pu
 close as possible to ``forward`` (or to the up axis when the link runs along ``forward``).
 ``orient`` ``[w, x, y, z]`` (body space) overrides the computed frame; ``linkLength`` overrides
 the distance to the tail. ``limits`` is one ``[min, max]`` per DOF of the type (see
-:mod:`usd_artbody.joint_types`), degrees for rotations, stage units for translations; absent
+:mod:`usd_artbody.model.joint_types`), degrees for rotations, stage units for translations; absent
 means unlimited. ``rotationOrder`` applies to ball and free joints.
 """
 
@@ -39,10 +39,16 @@ from typing import Any
 import numpy as np
 from pxr import Usd
 
-from usd_artbody import joint_types as jt
-from usd_artbody import schema as S
 from usd_artbody.errors import ArtBodyError, InputError
-from usd_artbody.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate, up_axis_turn
+from usd_artbody.kinematics.rotations import (
+    matrix_to_quat,
+    quat_conj,
+    quat_mul,
+    quat_rotate,
+    up_axis_turn,
+)
+from usd_artbody.model import joint_types as jt
+from usd_artbody.model import schema as S
 
 FORMAT = "artbody-skeleton/1"
 TEMPLATES = ("human20", "quadruped")
@@ -341,7 +347,7 @@ def build_body(stage: Usd.Stage, spec: SkeletonSpec, name: str | None = None):  
 
     Joint ids are 1..n in the spec's order. *spec* must be valid (as :func:`from_json` makes it).
     """
-    from usd_artbody.body import Body
+    from usd_artbody.model.body import Body
 
     body = Body.create(
         stage, name or spec.name, up_axis=spec.up_axis, meters_per_unit=spec.meters_per_unit
@@ -355,8 +361,8 @@ def author_skeleton(body: Any, spec: SkeletonSpec) -> None:
     as the spec gives them: see :meth:`SkeletonSpec.converted` for other units)."""
     from pxr import Sdf
 
-    from usd_artbody.authoring import set_attr
-    from usd_artbody.body import author_joint
+    from usd_artbody.model.body import author_joint
+    from usd_artbody.stage.authoring import set_attr
 
     pos, orient, length = spec.rest_frames()
     index = {j.name: i for i, j in enumerate(spec.joints)}
@@ -393,7 +399,7 @@ def spec_from_body(body: Any, time: float | None = None) -> SkeletonSpec:
     """Describe a body's skeleton at rest as a :class:`SkeletonSpec` (explicit orients)."""
     from pxr import UsdGeom
 
-    from usd_artbody.rig import Rig
+    from usd_artbody.kinematics.rig import Rig
 
     rig = Rig.from_body(body)
     world_q, world_t = rig.rest_body_space()

@@ -14,8 +14,8 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, Vt
 
-from usd_artbody import schema as S
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model import schema as S
+from usd_artbody.model.faceset import FaceSet
 
 LOOKS = "Looks"
 
@@ -215,7 +215,7 @@ def read_facesets(stage: Usd.Stage, parent: Sdf.Path) -> list[tuple[Sdf.Path, Fa
     each with the path of its prim, in prim order.
 
     Every Mesh and implicit Cube/Sphere/Cylinder/Cone prim below *parent* (active, defined)
-    is one FaceSet in world space (:func:`~usd_artbody.readers.usd_meshes.read_prim_facesets`:
+    is one FaceSet in world space (:func:`~usd_artbody.formats.usd_meshes.read_prim_facesets`:
     its GeomSubsets do not split it), with its colour, normals and orientation. Its provenance
     is the prim's ArtSkinAPI one when it has it: the faceset's name, source file and node are
     the ``artbody:sourceFaceset``, ``sourceFile`` and ``sourceNode`` of the prim, and
@@ -225,8 +225,8 @@ def read_facesets(stage: Usd.Stage, parent: Sdf.Path) -> list[tuple[Sdf.Path, Fa
     count matches.) A prim without provenance is its own source: the stage's file, the prim's
     name and path.
     """
-    from usd_artbody.authoring import has_api
-    from usd_artbody.readers.usd_meshes import read_prim_facesets
+    from usd_artbody.formats.usd_meshes import read_prim_facesets
+    from usd_artbody.stage.authoring import has_api
 
     root = stage.GetPrimAtPath(parent)
     if not root:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usd_artbody.errors import CommandError, LimitError
-from usd_artbody.rotations import (
+from usd_artbody.kinematics.rotations import (
     AXIS_INDEX,
     angle_about,
     euler_to_quat,

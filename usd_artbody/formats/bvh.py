@@ -34,7 +34,8 @@ Conventions, as most readers (bvhio, Blender, fairmotion) take them:
   zero (the usual case) read the same under the "add to the OFFSET" reading too.
 - **rotation channels** are intrinsic rotations in the listed order: ``Zrotation Xrotation
   Yrotation`` is ``R = Rz @ Rx @ Ry`` (column vectors; Y turns first). In this package's
-  rotation-order names (:mod:`usd_artbody.rotations`, UsdGeom's ``rotateXYZ`` sense: the first
+  rotation-order names (:mod:`usd_artbody.kinematics.rotations`, UsdGeom's ``rotateXYZ`` sense:
+  the first
   letter turns first) that is order ``"YXZ"``, the channel order reversed:
   :attr:`BvhJoint.rotation_order`. Angles are degrees. A joint listing fewer than three
   rotation channels has the missing axes at zero.
@@ -60,7 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from usd_artbody.errors import InputError
-from usd_artbody.rotations import euler_to_quat, quat_mul, quat_rotate
+from usd_artbody.kinematics.rotations import euler_to_quat, quat_mul, quat_rotate
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -597,7 +598,7 @@ def dumps_bvh(bvh: BvhFile, precision: int = 6) -> str:
 
 def write_bvh(bvh: BvhFile, path: str | os.PathLike[str], precision: int = 6) -> Path:
     """Write *bvh* to *path* (atomically: a failed write leaves no file); returns the path."""
-    from usd_artbody.authoring import atomic_output
+    from usd_artbody.stage.authoring import atomic_output
 
     with atomic_output(path) as tmp:
         tmp.write_text(dumps_bvh(bvh, precision), encoding="utf-8")

@@ -2,7 +2,7 @@
 joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
 
 - ``mannequin.usda`` — the built-in human geometry (separate parts, in centimetres, as a
-  general modeller would make it; :func:`usd_artbody.sample_data.procedural_human`);
+  general modeller would make it; :func:`usd_artbody.templates.sample_data.procedural_human`);
 - ``demo.usda`` — the 20-joint skeleton calibrated onto it (eq. 3), the bound skin under its
   joints, a keyed walk cycle and an IK reach;
 - ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom
 
-from usd_artbody.authoring import save_layer
 from usd_artbody.commands import Editor
-from usd_artbody.mesh_authoring import author_facesets
-from usd_artbody.sample_data import procedural_human
+from usd_artbody.stage.authoring import save_layer
+from usd_artbody.stage.mesh_authoring import author_facesets
+from usd_artbody.templates.sample_data import procedural_human
 
 FPS = 24.0
 CYCLE = 24  # frames per walk cycle
@@ -115,8 +115,8 @@ def run_demo(
             ed.run("key", joint=joint, values=values, time=t, interpolation="cubic")
     # (5) and an IK reach: after the walk the right hand reaches for a point ahead, keyed.
     step("solving an IK reach for the right hand (keyed at frames 60 and 72)")
-    from usd_artbody.body import Body
-    from usd_artbody.rig import Rig, read_local
+    from usd_artbody.kinematics.rig import Rig, read_local
+    from usd_artbody.model.body import Body
 
     rig = Rig.from_body(Body.find(stage), 2 * CYCLE)
     q, t = read_local(ed.body, rig, 2 * CYCLE)
@@ -147,12 +147,12 @@ def run_demo(
     ed.run("time-range", start=0, end=2 * CYCLE + 24, fps=FPS)
     files["stage"] = save_layer(layer, out / "demo.usda")
     step(f"wrote {files['stage']}")
-    from usd_artbody.usdskel import export_usdskel
+    from usd_artbody.stage.usdskel import export_usdskel
 
     files["usdz"] = export_usdskel(stage, out / "demo.usdz")
     step(f"wrote {files['usdz']} (UsdSkel form)")
     if pictures:
-        from usd_artbody.render import render
+        from usd_artbody.stage.render import render
 
         files["picture"] = render(
             stage,

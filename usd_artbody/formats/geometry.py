@@ -3,9 +3,9 @@
 =================================  ====================================================
 extension                          reader
 =================================  ====================================================
-``.iv`` (ASCII or binary), ``.wrl``  :func:`usd_artbody.readers.inventor.load_inventor`
-``.obj .stl .ply .off .gltf .glb``  :func:`usd_artbody.readers.meshes.load_mesh_file`
-``.usd .usda .usdc .usdz``          :func:`usd_artbody.readers.usd_meshes.load_usd_meshes`
+``.iv`` (ASCII or binary), ``.wrl``  :func:`usd_artbody.formats.inventor.load_inventor`
+``.obj .stl .ply .off .gltf .glb``  :func:`usd_artbody.formats.meshes.load_mesh_file`
+``.usd .usda .usdc .usdz``          :func:`usd_artbody.formats.usd_meshes.load_usd_meshes`
 =================================  ====================================================
 """
 
@@ -15,7 +15,7 @@ import os
 from pathlib import Path
 
 from usd_artbody.errors import InputError
-from usd_artbody.faceset import FaceSet
+from usd_artbody.model.faceset import FaceSet
 from usd_artbody.progress import report
 
 INVENTOR = (".iv", ".wrl", ".vrml")
@@ -34,15 +34,15 @@ def load_geometry(path: str | os.PathLike[str], allow_outside: bool = False) -> 
         raise InputError("no such file", str(p))
     ext = p.suffix.lower()
     if ext in INVENTOR:
-        from usd_artbody.readers.inventor import load_inventor
+        from usd_artbody.formats.inventor import load_inventor
 
         return _read(p, load_inventor(p, allow_outside=allow_outside))
     if ext in MESHES:
-        from usd_artbody.readers.meshes import load_mesh_file
+        from usd_artbody.formats.meshes import load_mesh_file
 
         return _read(p, load_mesh_file(p))
     if ext in USD:
-        from usd_artbody.readers.usd_meshes import load_usd_meshes
+        from usd_artbody.formats.usd_meshes import load_usd_meshes
 
         return _read(p, load_usd_meshes(p, allow_outside=allow_outside))
     known = " ".join(INVENTOR + MESHES + USD)

@@ -1,0 +1,2 @@
+"""The articulated body itself: schema names, Body/Joint views, joint types, skeleton specs,
+FaceSets."""

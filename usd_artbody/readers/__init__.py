@@ -1,1 +1,0 @@
-"""Readers that turn source files into FaceSets, skeleton specs and motion."""

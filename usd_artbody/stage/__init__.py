@@ -1,0 +1,2 @@
+"""The USD boundary: batched authoring and atomic saves, meshes on the stage, the UsdSkel
+form, validation, pictures."""
