@@ -69,9 +69,8 @@ def write_zoo(folder: Path, *, fixed_base: bool = True, up: str = "Z") -> Path:
 
 def write_template(folder: Path, template: str) -> Path:
     """human20 bound to the demo mannequin (centimetres), or a bare template body."""
-    from usd_artbody.commands import Editor
-
     from tests.conftest import write_mannequin
+    from usd_artbody.commands import Editor
 
     layer = Sdf.Layer.CreateAnonymous(".usda")
     stage = Usd.Stage.Open(layer)

@@ -97,7 +97,7 @@ def main(request_path: str) -> None:
         worst_j = ""
         reached = False
         final_rot = final_trans = 0.0
-        steps = int(round(sim["seconds"] / m.opt.timestep))
+        steps = round(sim["seconds"] / m.opt.timestep)
         for _ in range(steps):
             mujoco.mj_step(m, d)
             q = d.qpos[adr]
