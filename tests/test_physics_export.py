@@ -340,3 +340,25 @@ def test_collision_approximation_and_drives(sources, tmp_path):
     joint = stage.GetPrimAtPath("/Zoo/root/PhysicsJoint")
     drive = UsdPhysics.DriveAPI(joint, "angular")
     assert drive and drive.GetTargetPositionAttr().Get() == pytest.approx(0.0)
+
+
+def test_export_physics_command(sources, tmp_path):
+    import usd_artbody.commands.physics_commands  # noqa: F401  (registers export-physics)
+    from usd_artbody.commands import Editor
+
+    stage = Usd.Stage.Open(str(sources["zoo"]))
+    before = stage.GetRootLayer().ExportToString()
+    out = tmp_path / "cmd.usda"
+    r = Editor(stage).run(
+        "export-physics",
+        output=str(out),
+        density=1000.0,
+        collision="convexHull",
+        stacked_joints=True,
+        drives=False,
+    )
+    assert r.data["total_mass_kg"] == pytest.approx(
+        7 * 4.0 + 1000 * 4 / 3 * math.pi * 0.03**3, rel=1e-6
+    )
+    assert len(_parse(out)[UsdPhysics.ObjectType.RevoluteJoint]) > 2
+    assert stage.GetRootLayer().ExportToString() == before  # the body's stage is untouched
