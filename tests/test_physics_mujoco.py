@@ -79,7 +79,11 @@ def run_mujoco(
     req_path = folder / f"{out.stem}.request.json"
     req_path.write_text(json.dumps(req), encoding="utf-8")
     r = subprocess.run(
-        [str(py), str(CHECK), str(req_path)], capture_output=True, text=True, timeout=600
+        [str(py), str(CHECK), str(req_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=folder,
     )
     assert r.returncode == 0, r.stderr[-3000:]
     res = json.loads(r.stdout.strip().splitlines()[-1])
