@@ -17,6 +17,7 @@ from tests.conftest import run_cli
 from tests.fuzzing import measure, memory_bound
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.stage.authoring import save_layer
+from usd_artbody.stage.safe_output import WriteError
 
 DATA = Path(__file__).resolve().parent / "data"
 
@@ -42,7 +43,7 @@ def test_a_failed_write_leaves_the_previous_file_intact(tmp_path: Path, monkeypa
         raise OSError("disk full")
 
     monkeypatch.setattr(Sdf.Layer, "Export", half_then_fail)
-    with pytest.raises(OSError):
+    with pytest.raises(WriteError, match=r"^cannot write .*out\.usda: disk full$"):
         save_layer(layer, target)
     monkeypatch.setattr(Sdf.Layer, "Export", real_export)
     assert target.read_bytes() == before

@@ -38,31 +38,57 @@ import json
 import os
 import re
 import shutil
+import stat
+import weakref
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from pxr import Sdf, Usd
+from pxr import Sdf, Tf, Usd
 
 from usd_artbody.commands.editor import Editor
 from usd_artbody.commands.journal import _CHILD_FIELDS, Entry, Journal, Snapshot
 from usd_artbody.commands.registry import Result
 from usd_artbody.errors import ArtBodyError, CommandError
+from usd_artbody.stage import stage_lock
+from usd_artbody.stage.safe_output import (
+    WriteError,
+    check_backup,
+    folder_mode,
+    keep_backup,
+    mode_for,
+    write_all,
+    write_error,
+)
 
 JOURNAL_SUFFIX = ".artbody-journal"
 INDEX = "index.json"
+NEXT = "index.next.json"
 FORMAT = "artbody-journal/1"
-_ENTRY_DIR = re.compile(r"^e(\d+)$")
+_ENTRY_DIR = re.compile(r"^e(\d{1,9})$")
+_SNAPSHOT_FILE = re.compile(r"^(before|after)-\d{1,9}\.usda$")
+_OPEN_DIR = os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | os.O_CLOEXEC
 
 
 class StaleJournal(CommandError):
     """A stage's journal no longer describes the stage file (or cannot be read)."""
 
 
+class UnsafeJournal(ArtBodyError):
+    """A journal that would make the tool read or write outside it (a symbolic link, a path in
+    ``index.json`` that leaves the folder): refused, never followed and never discarded."""
+
+
 def journal_folder(stage_path: str | os.PathLike[str]) -> Path:
     """The journal folder of a stage file: ``STAGE.artbody-journal`` beside it."""
     p = Path(stage_path)
     return p.with_name(p.name + JOURNAL_SUFFIX)
+
+
+def stage_temp_name(stage_path: str | os.PathLike[str]) -> str:
+    """The fixed name of the temporary file a locked save writes the stage to, beside it."""
+    p = Path(stage_path)
+    return f".{p.name}.artbody-new{p.suffix}"
 
 
 def file_sha256(path: str | os.PathLike[str]) -> str:
@@ -74,11 +100,130 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return h.hexdigest()
 
 
-def _write_text_atomic(path: Path, text: str) -> None:
-    from usd_artbody.stage.authoring import atomic_output
+def _sha_or_none(path: Path) -> str | None:
+    try:
+        return file_sha256(path)
+    except OSError:
+        return None
 
-    with atomic_output(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
+
+class _Folder:
+    """An open folder of the journal: every name in it is opened relative to its descriptor,
+    with ``O_NOFOLLOW``, so nothing is read or written through a symbolic link."""
+
+    def __init__(self, fd: int, path: Path) -> None:
+        self.fd = fd
+        self.path = path
+
+    @classmethod
+    def open(cls, path: Path, create_mode: int | None = None) -> _Folder | None:
+        """The folder at *path* (None when missing and *create_mode* is None: else made)."""
+        try:
+            st = os.lstat(path)
+        except FileNotFoundError:
+            if create_mode is None:
+                return None
+            try:
+                os.mkdir(path, create_mode)
+                os.chmod(path, create_mode)  # mkdir's mode is masked by the umask
+            except OSError as exc:
+                raise write_error(path, exc) from None
+            st = os.lstat(path)
+        _check_folder(path, st)
+        try:
+            return cls(os.open(path, _OPEN_DIR), path)
+        except OSError as exc:
+            raise UnsafeJournal(f"{path}: cannot open the undo journal ({exc.strerror})") from None
+
+    def sub(self, name: str, create_mode: int | None = None) -> _Folder:
+        """The folder *name* inside this one (made with *create_mode* when given)."""
+        if create_mode is not None:
+            os.mkdir(name, create_mode, dir_fd=self.fd)
+            os.chmod(name, create_mode, dir_fd=self.fd, follow_symlinks=False)
+        path = self.path / name
+        try:
+            fd = os.open(name, _OPEN_DIR, dir_fd=self.fd)
+        except OSError as exc:
+            raise StaleJournal(f"journal folder {path} is missing ({exc.strerror})") from None
+        return _Folder(fd, path)
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+    def __enter__(self) -> _Folder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def names(self) -> list[str]:
+        return os.listdir(self.fd)
+
+    def lstat(self, name: str) -> os.stat_result | None:
+        try:
+            return os.stat(name, dir_fd=self.fd, follow_symlinks=False)
+        except FileNotFoundError:
+            return None
+
+    def read(self, name: str) -> bytes:
+        """The bytes of the regular file *name* (a link or anything else is refused)."""
+        try:
+            fd = os.open(name, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC, dir_fd=self.fd)
+        except OSError as exc:
+            st = self.lstat(name)
+            if st is not None and stat.S_ISLNK(st.st_mode):
+                raise UnsafeJournal(
+                    f"{self.path / name}: a symbolic link in the undo journal; refused"
+                ) from None
+            raise StaleJournal(f"{self.path / name}: cannot read ({exc.strerror})") from None
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                raise UnsafeJournal(f"{self.path / name}: not a regular file; refused")
+            return f.read()
+
+    def write_new(self, name: str, data: bytes, mode: int) -> None:
+        """Create the file *name* (replacing a leftover, never following a link), write
+        *data*, flush it."""
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(name, dir_fd=self.fd)
+        flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
+        fd = os.open(name, flags, 0o600, dir_fd=self.fd)
+        try:
+            os.fchmod(fd, mode)
+            write_all(fd, data)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+    def replace(self, src: str, dst: str) -> None:
+        os.replace(src, dst, src_dir_fd=self.fd, dst_dir_fd=self.fd)
+
+    def unlink(self, name: str) -> None:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(name, dir_fd=self.fd)
+
+    def remove_tree(self, name: str) -> None:
+        """Remove the entry folder *name* (a link there is removed, not followed)."""
+        st = self.lstat(name)
+        if st is None:
+            return
+        if stat.S_ISDIR(st.st_mode):
+            shutil.rmtree(name, dir_fd=self.fd)  # fd-based: never leaves the folder
+        else:
+            os.unlink(name, dir_fd=self.fd)
+
+    def sync(self) -> None:
+        os.fsync(self.fd)
+
+
+def _check_folder(path: Path, st: os.stat_result) -> None:
+    if stat.S_ISLNK(st.st_mode):
+        raise UnsafeJournal(
+            f"{path}: the undo journal is a symbolic link; refused (artbody never reads or "
+            "writes a journal through a link: remove it, or use --no-journal)"
+        )
+    if not stat.S_ISDIR(st.st_mode):
+        raise UnsafeJournal(f"{path}: the undo journal is not a folder; refused")
 
 
 def _holder_spec(layer: Sdf.Layer, path: Sdf.Path):
@@ -87,7 +232,7 @@ def _holder_spec(layer: Sdf.Layer, path: Sdf.Path):
     return layer.GetPrimAtPath(path) or Sdf.CreatePrimInLayer(layer, path)
 
 
-def _write_snapshot(snap: Snapshot, file: Path) -> dict[str, Any]:
+def _write_snapshot(snap: Snapshot, folder: _Folder, name: str, mode: int) -> dict[str, Any]:
     meta: dict[str, Any] = {"path": str(snap.path), "deep": snap.deep, "exists": snap.exists}
     if not snap.exists:
         return meta
@@ -100,21 +245,24 @@ def _write_snapshot(snap: Snapshot, file: Path) -> dict[str, Any]:
             spec.SetInfo(k, v)
         meta["children"] = list(snap.children)
         meta["properties"] = list(snap.properties)
-    if not layer.Export(str(file)):
-        raise ArtBodyError(f"{file}: USD could not write the journal snapshot")
-    meta["file"] = file.name
+    folder.write_new(name, layer.ExportToString().encode("utf-8"), mode)
+    meta["file"] = name
     return meta
 
 
-def _read_snapshot(folder: Path, meta: dict[str, Any]) -> Snapshot:
+def _read_snapshot(folder: _Folder, meta: dict[str, Any]) -> Snapshot:
     path = Sdf.Path(meta["path"])
     snap = Snapshot(path, bool(meta["deep"]), bool(meta["exists"]))
     if not snap.exists:
         return snap
-    file = folder / meta["file"]
-    store = Sdf.Layer.OpenAsAnonymous(str(file)) if file.is_file() else None
-    if store is None:
-        raise StaleJournal(f"journal snapshot {file} is missing or unreadable")
+    where = folder.path / meta["file"]
+    store = Sdf.Layer.CreateAnonymous(".usda")
+    try:
+        ok = store.ImportFromString(folder.read(meta["file"]).decode("utf-8"))
+    except (Tf.ErrorException, UnicodeDecodeError):
+        ok = False
+    if not ok:
+        raise StaleJournal(f"journal snapshot {where} is unreadable")
     snap.store = store
     if not snap.deep:
         spec = _holder_spec(store, path)
@@ -124,22 +272,59 @@ def _read_snapshot(folder: Path, meta: dict[str, Any]) -> Snapshot:
     return snap
 
 
+def _check_names(index_path: Path, index: dict[str, Any]) -> None:
+    """Every folder and file an index names must be a plain name of the journal's own kind
+    (``eNNNNN``, ``before-K.usda``/``after-K.usda``): nothing that leaves the folder."""
+    for side in ("undo", "redo"):
+        for k, m in enumerate(index[side]):
+            where = f"{index_path}: {side}[{k}]"
+            if not isinstance(m, dict) or not isinstance(m.get("dir"), str):
+                raise StaleJournal(f"{where}: unreadable undo journal entry")
+            if not _ENTRY_DIR.match(m["dir"]):
+                raise UnsafeJournal(
+                    f"{where}.dir {m['dir']!r} is not a folder of the journal; refused"
+                )
+            for half in ("before", "after"):
+                snaps = m.get(half)
+                if not isinstance(snaps, list):
+                    raise StaleJournal(f"{where}: unreadable undo journal entry (no {half})")
+                for j, s in enumerate(snaps):
+                    if not isinstance(s, dict) or not s.get("exists"):
+                        continue
+                    file = s.get("file")
+                    if not isinstance(file, str) or not _SNAPSHOT_FILE.match(file):
+                        raise UnsafeJournal(
+                            f"{where}.{half}[{j}].file {file!r} is not a file of the journal; "
+                            "refused"
+                        )
+
+
 class StoredEntry(Entry):
     """A journal entry read from disk; its snapshots load on the first undo or redo."""
 
-    def __init__(self, folder: Path, meta: dict[str, Any]) -> None:
+    def __init__(self, journal: Path, name: str, meta: dict[str, Any]) -> None:
         super().__init__(str(meta["label"]))
-        self.folder = folder
+        self.journal = journal
+        self.name = name
         self.meta = meta
         self.line = str(meta.get("line") or meta["label"])
         self._loaded = False
 
+    @property
+    def folder(self) -> Path:
+        """The entry's folder (in its journal)."""
+        return self.journal / self.name
+
     def load(self) -> None:
-        """Read the snapshots (once)."""
+        """Read the snapshots (once), inside the journal only."""
         if self._loaded:
             return
-        self.before = [_read_snapshot(self.folder, m) for m in self.meta["before"]]
-        self.after = [_read_snapshot(self.folder, m) for m in self.meta["after"]]
+        top = _Folder.open(self.journal)
+        if top is None:
+            raise StaleJournal(f"the undo journal {self.journal} is gone")
+        with top, top.sub(self.name) as folder:
+            self.before = [_read_snapshot(folder, m) for m in self.meta["before"]]
+            self.after = [_read_snapshot(folder, m) for m in self.meta["after"]]
         self._loaded = True
 
     def undo(self, layer: Sdf.Layer) -> None:
@@ -149,6 +334,40 @@ class StoredEntry(Entry):
     def redo(self, layer: Sdf.Layer) -> None:
         self.load()
         super().redo(layer)
+
+
+class PreparedJournal:
+    """A journal written but not yet in force: new entry folders and ``index.next.json``
+    (see :meth:`JournalStore.prepare`). :meth:`finish` puts it in force, :meth:`abort`
+    removes it."""
+
+    def __init__(self, store: JournalStore, folder: _Folder, new: list[str], used: set[str]):
+        self.store = store
+        self.folder = folder
+        self.new = new
+        self.used = used
+
+    def finish(self) -> None:
+        """Rename ``index.next.json`` over ``index.json``, then drop unused entry folders."""
+        try:
+            self.store._fault("finish")
+            self.folder.replace(NEXT, INDEX)
+            self.folder.sync()
+            for name in self.folder.names():
+                if _ENTRY_DIR.match(name) and name not in self.used:
+                    self.folder.remove_tree(name)
+        except OSError as exc:
+            raise write_error(self.folder.path / INDEX, exc) from None
+        finally:
+            self.folder.close()
+
+    def abort(self) -> None:
+        """Remove what :meth:`JournalStore.prepare` wrote: the old index stays in force."""
+        with contextlib.suppress(OSError):
+            self.folder.unlink(NEXT)
+            for name in self.new:
+                self.folder.remove_tree(name)
+        self.folder.close()
 
 
 class JournalStore:
@@ -162,26 +381,72 @@ class JournalStore:
         self._known: dict[int, tuple[Entry, str]] = {}
         self._written: dict[int, dict[str, Any]] = {}
 
+    def _fault(self, point: str) -> None:
+        """A commit point (``entries``, ``next``, ``finish``): the tests inject failures here."""
+
+    def check(self) -> None:
+        """Refuse a journal folder that is a symbolic link or not a folder."""
+        with contextlib.suppress(FileNotFoundError):
+            _check_folder(self.folder, os.lstat(self.folder))
+
     def exists(self) -> bool:
-        return (self.folder / INDEX).is_file()
+        """Whether the stage has a journal (an index, or a half-committed one)."""
+        folder = _Folder.open(self.folder)
+        if folder is None:
+            return False
+        with folder:
+            return any(folder.lstat(n) is not None for n in (INDEX, NEXT))
+
+    def recover(self) -> str | None:
+        """Finish or undo a save that stopped between writing the stage and its index (call
+        holding the stage lock): ``index.next.json`` is put in force when the stage file is
+        the one it describes ("forward"), else removed ("back"). None: nothing to do."""
+        folder = _Folder.open(self.folder)
+        if folder is None:
+            return None
+        with folder:
+            if folder.lstat(NEXT) is None:
+                return None
+            try:
+                digest = json.loads(folder.read(NEXT))["stageSha256"]
+            except (ValueError, KeyError, TypeError, StaleJournal):
+                digest = None
+            try:
+                if digest is not None and digest == _sha_or_none(self.stage_path):
+                    folder.replace(NEXT, INDEX)
+                    way = "forward"
+                else:
+                    folder.unlink(NEXT)
+                    way = "back"
+                folder.sync()
+            except OSError as exc:
+                raise write_error(self.folder / INDEX, exc) from None
+        return way
 
     def read_index(self) -> dict[str, Any]:
-        """The index, checked against the stage file; raises :class:`StaleJournal`."""
+        """The index, checked against the stage file; raises :class:`StaleJournal` (and
+        :class:`UnsafeJournal` for a path that leaves the journal)."""
         name = self.stage_path.name
+        index_path = self.folder / INDEX
+        folder = _Folder.open(self.folder)
+        if folder is None:
+            raise StaleJournal(f"{self.folder}: no undo journal")
         try:
-            index = json.loads((self.folder / INDEX).read_text(encoding="utf-8"))
+            with folder:
+                index = json.loads(folder.read(INDEX).decode("utf-8"))
             if index.get("format") != FORMAT:
                 raise ValueError(f"format {index.get('format')!r}, expected {FORMAT!r}")
             undo, redo, digest = index["undo"], index["redo"], index["stageSha256"]
-        except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        except (ValueError, KeyError, TypeError, AttributeError) as exc:
             raise StaleJournal(f"{self.folder}: unreadable undo journal ({exc})") from None
-        if not self.stage_path.is_file() or file_sha256(self.stage_path) != digest:
+        if not isinstance(undo, list) or not isinstance(redo, list):
+            raise StaleJournal(f"{self.folder}: unreadable undo journal")
+        _check_names(index_path, index)
+        if _sha_or_none(self.stage_path) != digest:
             raise StaleJournal(
                 f"{name} changed since its undo journal was written (edited by hand, by another "
                 f"program or with --no-journal): the journal {self.folder.name}/ no longer applies"
             )
-        if not isinstance(undo, list) or not isinstance(redo, list):
-            raise StaleJournal(f"{self.folder}: unreadable undo journal")
         return index
 
     def load(self, journal: Journal) -> None:
@@ -192,68 +457,97 @@ class JournalStore:
             entries = []
             for m in metas:
                 try:
-                    folder = self.folder / str(m["dir"])
-                    entry = StoredEntry(folder, m)
+                    entry = StoredEntry(self.folder, m["dir"], m)
                 except (KeyError, TypeError) as exc:
                     raise StaleJournal(f"{self.folder}: unreadable undo journal ({exc})") from None
-                self._known[id(entry)] = (entry, folder.name)
+                self._known[id(entry)] = (entry, entry.name)
                 entries.append(entry)
             stacks.append(entries)
         journal.undo_stack, journal.redo_stack = stacks
 
-    def save(self, journal: Journal, line_of: Callable[[Entry], str] = lambda e: e.label) -> None:
-        """Write *journal* as the journal of the stage file (call after writing the stage)."""
-        self.folder.mkdir(exist_ok=True)
-        names = [p.name for p in self.folder.iterdir()]
-        serial = max((int(m.group(1)) for n in names if (m := _ENTRY_DIR.match(n))), default=0)
-        stacks = []
-        for entries in (journal.undo_stack, journal.redo_stack):
-            metas = []
-            for entry in entries:
-                known = self._known.get(id(entry))
-                if known is not None and known[0] is entry and (self.folder / known[1]).is_dir():
-                    meta = self._meta(entry, known[1])
-                else:
-                    serial += 1
-                    meta = self._write_entry(entry, self.folder / f"e{serial:05d}")
-                    self._known[id(entry)] = (entry, meta["dir"])
-                metas.append({**meta, "line": line_of(entry)})
-            stacks.append(metas)
-        index = {
-            "format": FORMAT,
-            "stage": self.stage_path.name,
-            "stageSha256": file_sha256(self.stage_path),
-            "undo": stacks[0],
-            "redo": stacks[1],
-        }
-        _write_text_atomic(self.folder / INDEX, json.dumps(index, indent=1) + "\n")
+    def prepare(
+        self,
+        journal: Journal,
+        stage_sha256: str,
+        line_of: Callable[[Entry], str] = lambda e: e.label,
+    ) -> PreparedJournal:
+        """Write *journal* as the next journal of the stage whose new content has
+        *stage_sha256*: new entry folders and ``index.next.json``, all flushed, the current
+        ``index.json`` untouched. Call holding the stage lock, before renaming the stage."""
+        mode = mode_for(self.stage_path)
+        folder = _Folder.open(self.folder, create_mode=folder_mode(mode))
+        assert folder is not None
+        new: list[str] = []
+        try:
+            serial = max(
+                (int(m.group(1)) for n in folder.names() if (m := _ENTRY_DIR.match(n))), default=0
+            )
+            stacks = []
+            for entries in (journal.undo_stack, journal.redo_stack):
+                metas = []
+                for entry in entries:
+                    known = self._known.get(id(entry))
+                    if (
+                        known is not None
+                        and known[0] is entry
+                        and folder.lstat(known[1]) is not None
+                    ):
+                        meta = self._meta(entry, known[1])
+                    else:
+                        serial += 1
+                        name = f"e{serial:05d}"
+                        new.append(name)
+                        meta = self._write_entry(entry, folder, name, mode)
+                        self._known[id(entry)] = (entry, name)
+                    metas.append({**meta, "line": line_of(entry)})
+                stacks.append(metas)
+            self._fault("entries")
+            index = {
+                "format": FORMAT,
+                "stage": self.stage_path.name,
+                "stageSha256": stage_sha256,
+                "undo": stacks[0],
+                "redo": stacks[1],
+            }
+            folder.write_new(NEXT, (json.dumps(index, indent=1) + "\n").encode("utf-8"), mode)
+            folder.sync()
+            self._fault("next")
+        except BaseException as exc:
+            PreparedJournal(self, folder, new, set()).abort()
+            if isinstance(exc, OSError):
+                raise write_error(self.folder, exc) from None
+            raise
         used = {m["dir"] for s in stacks for m in s}
-        for p in self.folder.iterdir():
-            if _ENTRY_DIR.match(p.name) and p.name not in used:
-                shutil.rmtree(p, ignore_errors=True)
+        return PreparedJournal(self, folder, new, used)
 
     def discard(self) -> None:
-        """Remove the journal folder (when it no longer applies)."""
-        if self.folder.is_dir():
-            shutil.rmtree(self.folder, ignore_errors=True)
+        """Remove the journal folder (when it no longer applies); a link is refused."""
+        self.check()
+        if os.path.isdir(self.folder):
+            try:
+                shutil.rmtree(self.folder)
+            except OSError as exc:
+                raise write_error(self.folder, exc) from None
         self._known.clear()
 
     def _meta(self, entry: Entry, name: str) -> dict[str, Any]:
-        if isinstance(entry, StoredEntry):
+        written = self._written.get(id(entry))
+        if written is None and isinstance(entry, StoredEntry):
             return {**entry.meta, "dir": name}
-        return {**self._written[id(entry)], "dir": name}
+        assert written is not None
+        return {**written, "dir": name}
 
-    def _write_entry(self, entry: Entry, folder: Path) -> dict[str, Any]:
-        if isinstance(entry, StoredEntry) and entry.folder.is_dir():
-            shutil.copytree(entry.folder, folder)  # an entry of another stage's journal
-            return {**entry.meta, "dir": folder.name}
-        folder.mkdir()
-        meta: dict[str, Any] = {"dir": folder.name, "label": entry.label}
-        for side in ("before", "after"):
-            meta[side] = [
-                _write_snapshot(s, folder / f"{side}-{k}.usda")
-                for k, s in enumerate(getattr(entry, side))
-            ]
+    def _write_entry(self, entry: Entry, top: _Folder, name: str, mode: int) -> dict[str, Any]:
+        if isinstance(entry, StoredEntry):
+            entry.load()  # an entry of another stage's journal: copied snapshot by snapshot
+        meta: dict[str, Any] = {"dir": name, "label": entry.label}
+        with top.sub(name, create_mode=folder_mode(mode)) as folder:
+            for side in ("before", "after"):
+                meta[side] = [
+                    _write_snapshot(s, folder, f"{side}-{k}.usda", mode)
+                    for k, s in enumerate(getattr(entry, side))
+                ]
+            folder.sync()
         self._written[id(entry)] = meta
         return meta
 
@@ -295,15 +589,25 @@ class EditSession:
         with self._on_root():
             self.editor = Editor(stage)
         self.store = JournalStore(self.path) if (journal and self.path is not None) else None
-        if load and self.store is not None and self.store.exists():
-            try:
-                self.store.load(self.editor.journal)
-            except StaleJournal as exc:
-                if strict:
-                    raise StaleJournal(
-                        f"{exc}; remove it, or make an edit (which starts a new journal)"
-                    ) from None
-                self.warnings.append(f"{exc}; it was discarded and a new one starts here")
+        self._held: list[Path] = []  # stage locks this session holds (see ``open``)
+        self._finalizer: weakref.finalize | None = None
+        # The stage file as this session read it: a save over it refuses when it changed since
+        # (another writer), rather than lose that writer's update.
+        self._read_sha = _sha_or_none(self.path) if self.path is not None else None
+        if load and self.store is not None:
+            with stage_lock.locked(self.path):
+                self.store.check()
+                self.store.recover()
+                present = self.store.exists()
+            if present:
+                try:
+                    self.store.load(self.editor.journal)
+                except StaleJournal as exc:
+                    if strict:
+                        raise StaleJournal(
+                            f"{exc}; remove it, or make an edit (which starts a new journal)"
+                        ) from None
+                    self.warnings.append(f"{exc}; it was discarded and a new one starts here")
         self._saved = self._marker()
 
     @classmethod
@@ -314,13 +618,42 @@ class EditSession:
         journal: bool = True,
         strict: bool = False,
         allow_outside: bool = False,
+        lock_timeout: float | None = None,
     ) -> EditSession:
         """Open the stage file at *path* for editing (with its journal); its sublayers,
-        references, payloads and clips stay inside its folder unless *allow_outside*."""
+        references, payloads and clips stay inside its folder unless *allow_outside*.
+
+        The session holds the stage's lock (:mod:`usd_artbody.stage.stage_lock`) from here to
+        :meth:`close` (or until it is garbage collected, or the process ends): another
+        process editing the stage waits up to *lock_timeout* seconds, then fails."""
         from usd_artbody.stage.authoring import open_stage
 
-        stage = open_stage(path, allow_outside=allow_outside)
-        return cls(stage, path, journal=journal, strict=strict)
+        stage_lock.acquire(path, lock_timeout)
+        try:
+            stage = open_stage(path, allow_outside=allow_outside)
+            session = cls(stage, path, journal=journal, strict=strict)
+        except BaseException:
+            stage_lock.release(path)
+            raise
+        session._hold(Path(path))
+        return session
+
+    def _hold(self, path: Path) -> None:
+        self._held.append(path)
+        if self._finalizer is None:
+            self._finalizer = weakref.finalize(self, _release_all, self._held)
+
+    def close(self) -> None:
+        """Release the stage lock the session holds (also when it is garbage collected)."""
+        if self._finalizer is not None:
+            self._finalizer()
+            self._finalizer = None
+
+    def __enter__(self) -> EditSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     @classmethod
     def new(cls, path: str | os.PathLike[str] | None = None, *, journal: bool = True):
@@ -387,29 +720,83 @@ class EditSession:
         return self._marker() != self._saved
 
     # -- saving ---------------------------------------------------------------------------------
-    def save(self, out: str | os.PathLike[str] | None = None, *, backup: bool = False) -> Path:
+    def save(
+        self, out: str | os.PathLike[str] | None = None, *, backup: bool | None = None
+    ) -> Path:
         """Write the root layer atomically to *out* (default: the session's file), then its
         journal beside it; the session's file becomes *out*.
 
-        ``backup`` keeps a copy of the file being overwritten as ``FILE.bak``.
+        ``backup`` keeps a copy of the file being overwritten as ``FILE.bak``; None (the
+        default): when *out* is a file this session did not open (``new``/``import -o`` onto
+        an existing file). See the module docstring for the commit protocol.
         """
-        from usd_artbody.stage.authoring import save_layer
-
         target = Path(out) if out is not None else self.path
         if target is None:
             raise CommandError("the stage has no file yet: save it to a path")
         self._check_has_body(target)
-        if backup and target.is_file():
-            shutil.copy2(target, target.with_name(target.name + ".bak"))
-        written = save_layer(self.stage.GetRootLayer(), target)
+        own = self.path is not None and _same_file(self.path, target)
+        if backup is None:
+            backup = not own
         store = self._store_for(target)
-        if self.keep_journal:
-            store.save(self.editor.journal, self.line_of)
-        else:
-            store.discard()  # it cannot describe the file any more
+        with stage_lock.locked(target):
+            if own:
+                self._check_unchanged(target)
+            store.check()
+            backup = backup and target.is_file()
+            if backup:
+                check_backup(target)
+            written, digest = self._commit(target, store, backup)
         self.path, self.store = target, store
+        self._read_sha = digest
         self._saved = self._marker()
         return written
+
+    def _commit(self, target: Path, store: JournalStore, backup: bool) -> tuple[Path, str]:
+        """Write the stage and its journal so that every crash point is recoverable: (1) the
+        stage to a flushed temporary file beside it, (2) the new journal entries and
+        ``index.next.json`` naming that file's SHA-256, (3) the backup, (4) the stage renamed
+        into place, (5) ``index.next.json`` renamed over ``index.json``. Up to (4) the old
+        stage and index stand (an open rolls a leftover ``index.next.json`` back); after (4)
+        the next open rolls it forward. A failure before (4) removes what was written."""
+        from usd_artbody.progress import report
+        from usd_artbody.stage.authoring import commit_pending, export_pending
+
+        pending = export_pending(
+            self.stage.GetRootLayer(), target, temp_name=stage_temp_name(target)
+        )
+        prepared = None
+        try:
+            try:
+                digest = file_sha256(pending.path)
+            except OSError as exc:
+                raise write_error(target, exc) from None
+            if self.keep_journal:
+                prepared = store.prepare(self.editor.journal, digest, self.line_of)
+            if backup:
+                keep_backup(target)
+            written = commit_pending(pending)
+        except BaseException:
+            pending.discard()
+            if prepared is not None:
+                prepared.abort()
+            raise
+        report(f"saved {written}")
+        if prepared is not None:
+            try:
+                prepared.finish()
+            except WriteError as exc:  # the stage is written: the next open rolls forward
+                self.warnings.append(f"{exc} (the next edit or undo completes it)")
+        else:
+            store.discard()  # it cannot describe the file any more
+        return written, digest
+
+    def _check_unchanged(self, target: Path) -> None:
+        """Refuse to overwrite the session's file when it changed since the session read it."""
+        if self._read_sha is not None and _sha_or_none(target) != self._read_sha:
+            raise CommandError(
+                f"{target}: changed on disk since this session read it (another writer?); "
+                "not saved, nothing written: open it again and redo the edit"
+            )
 
     def _check_has_body(self, target: Path) -> None:
         """Refuse to write a stage with no body (nothing made yet, or its creation undone): it
@@ -430,6 +817,11 @@ class EditSession:
         if self.store is not None and _same_file(self.store.stage_path, target):
             return self.store
         return JournalStore(target)
+
+
+def _release_all(paths: list[Path]) -> None:
+    while paths:
+        stage_lock.release(paths.pop())
 
 
 def _same_file(a: Path, b: Path) -> bool:

@@ -10,15 +10,15 @@ from __future__ import annotations
 import contextlib
 import os
 import re
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from pxr import Sdf, Usd, UsdGeom, UsdUtils
+from pxr import Sdf, Tf, Usd, UsdGeom, UsdUtils
 
 from usd_artbody.errors import ArtBodyError, InputError
 from usd_artbody.progress import report
+from usd_artbody.stage.safe_output import PendingFile, WriteError, write_error
 
 XFORM_OP_ORDER = "xformOpOrder"
 
@@ -116,35 +116,82 @@ def _renamed_into_place(target: Path) -> None:
     here; the test suite hooks it to validate every USD stage the tool writes)."""
 
 
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
-    """Yield a temporary path beside *path*; on success rename it over *path*.
-
-    The temporary file keeps *path*'s extension so USD picks the same file format. On any
-    error the temporary file is removed and *path* is left as it was.
-    """
+def _output_target(path: str | os.PathLike[str]) -> Path:
     if "\0" in os.fspath(path):
         raise InputError(f"{os.fspath(path)!r}: a file name cannot hold a NUL character")
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise InputError("the output folder does not exist", str(target))
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=str(folder)
-    )
-    os.close(fd)
-    tmp_path = Path(tmp)
+    return target
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path beside *path*; on success rename it over *path*.
+
+    The temporary file (a :class:`~usd_artbody.stage.safe_output.PendingFile`) keeps *path*'s
+    extension, so USD picks the same file format, and *path*'s permission bits. On any error
+    the temporary file is removed and *path* is left as it was; an ``OSError`` (a full disk, a
+    read-only folder) becomes one :class:`~usd_artbody.stage.safe_output.WriteError` naming
+    *path*.
+    """
+    target = _output_target(path)
+    pending = PendingFile(target)
     try:
-        yield tmp_path
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp makes 0600: give the usual mode
-        os.replace(tmp_path, target)
+        yield pending.path
+        pending.commit()
+    except OSError as exc:
+        pending.discard()
+        raise write_error(target, exc) from None
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp_path.unlink()
+        pending.discard()
         raise
     _renamed_into_place(target)
+
+
+def _usd_write_error(target: Path, exc: Exception) -> WriteError:
+    """One line for a failed ``Sdf.Layer.Export`` (USD reports the OS's reason in its text)."""
+    text = str(exc)
+    found = re.search(r"Error occurred writing file: ([^'\n]+)", text)
+    if found is None:
+        found = re.search(r": '([^'\n]+)'", text)
+    reason = found.group(1).strip() if found else "USD could not write the layer"
+    return WriteError(f"cannot write {target}: {reason}")
+
+
+def export_pending(
+    layer: Sdf.Layer, path: str | os.PathLike[str], *, temp_name: str | None = None
+) -> PendingFile:
+    """Export *layer* (re-anchored for *path*, see :func:`reanchored_for`) to a flushed
+    temporary file beside *path*; the caller commits it with :func:`commit_pending` or
+    discards it. *temp_name*: a fixed temporary name (for writers holding the stage lock)."""
+    target = _output_target(path)
+    if target.suffix.lower() not in (".usda", ".usdc", ".usd"):
+        raise ArtBodyError(f"{target}: output must be .usda, .usdc or .usd")
+    layer = reanchored_for(layer, target)
+    pending = PendingFile(target, name=temp_name)
+    try:
+        if not layer.Export(str(pending.path)):
+            raise WriteError(f"cannot write {target}: USD could not write the layer")
+    except Tf.ErrorException as exc:
+        pending.discard()
+        raise _usd_write_error(target, exc) from None
+    except OSError as exc:
+        pending.discard()
+        raise write_error(target, exc) from None
+    except BaseException:
+        pending.discard()
+        raise
+    pending.flush()
+    return pending
+
+
+def commit_pending(pending: PendingFile) -> Path:
+    """Rename a flushed temporary stage over its target (see :func:`export_pending`)."""
+    pending.commit()
+    _renamed_into_place(pending.target)
+    return pending.target
 
 
 _URI = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
@@ -189,13 +236,7 @@ def save_layer(layer: Sdf.Layer, path: str | os.PathLike[str]) -> Path:
     Written to another folder than its own, its relative asset paths are re-anchored there
     (:func:`reanchored_for`): the output leads to the same files the layer did.
     """
-    target = Path(path)
-    if target.suffix.lower() not in (".usda", ".usdc", ".usd"):
-        raise ArtBodyError(f"{target}: output must be .usda, .usdc or .usd")
-    layer = reanchored_for(layer, target)
-    with atomic_output(target) as tmp:
-        if not layer.Export(str(tmp)):
-            raise ArtBodyError(f"{target}: USD could not write the layer")
+    target = commit_pending(export_pending(layer, path))
     report(f"saved {target}")
     return target
 
