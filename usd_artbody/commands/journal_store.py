@@ -40,7 +40,7 @@ import re
 import shutil
 import stat
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -55,8 +55,8 @@ from usd_artbody.stage.safe_output import (
     WriteError,
     check_backup,
     folder_mode,
-    keep_backup,
     mode_for,
+    prepare_backup,
     write_all,
     write_error,
 )
@@ -91,6 +91,19 @@ def stage_temp_name(stage_path: str | os.PathLike[str]) -> str:
     return f".{p.name}.artbody-new{p.suffix}"
 
 
+def backup_temp_name(stage_path: str | os.PathLike[str]) -> str:
+    """The fixed name of the temporary file a locked save writes the backup to, beside it."""
+    return f".{Path(stage_path).name}.bak.artbody-new"
+
+
+def remove_leftovers(stage_path: str | os.PathLike[str]) -> None:
+    """Remove the temporary files a killed save of the stage left (call holding its lock)."""
+    p = Path(stage_path)
+    for name in (stage_temp_name(p), backup_temp_name(p)):
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(p.with_name(name))  # a link there is removed, never followed
+
+
 def file_sha256(path: str | os.PathLike[str]) -> str:
     """SHA-256 of a file's bytes, in hex."""
     h = hashlib.sha256()
@@ -105,6 +118,14 @@ def _sha_or_none(path: Path) -> str | None:
         return file_sha256(path)
     except OSError:
         return None
+
+
+COMMIT_POINTS = ("exported", "entries", "next", "backup", "finish", "finished")
+
+
+def _commit_point(point: str) -> None:
+    """Reached at each step of a save (:data:`COMMIT_POINTS`, see ``EditSession._commit``);
+    nothing to do here: the tests make a save fail or die at each point through it."""
 
 
 class _Folder:
@@ -144,6 +165,9 @@ class _Folder:
         try:
             fd = os.open(name, _OPEN_DIR, dir_fd=self.fd)
         except OSError as exc:
+            st = self.lstat(name)
+            if st is not None and not stat.S_ISDIR(st.st_mode):
+                raise UnsafeJournal(f"{path}: not a folder of the undo journal; refused") from None
             raise StaleJournal(f"journal folder {path} is missing ({exc.strerror})") from None
         return _Folder(fd, path)
 
@@ -350,9 +374,10 @@ class PreparedJournal:
     def finish(self) -> None:
         """Rename ``index.next.json`` over ``index.json``, then drop unused entry folders."""
         try:
-            self.store._fault("finish")
+            _commit_point("finish")
             self.folder.replace(NEXT, INDEX)
             self.folder.sync()
+            _commit_point("finished")
             for name in self.folder.names():
                 if _ENTRY_DIR.match(name) and name not in self.used:
                     self.folder.remove_tree(name)
@@ -380,9 +405,6 @@ class JournalStore:
         # index records of the entries this store wrote.
         self._known: dict[int, tuple[Entry, str]] = {}
         self._written: dict[int, dict[str, Any]] = {}
-
-    def _fault(self, point: str) -> None:
-        """A commit point (``entries``, ``next``, ``finish``): the tests inject failures here."""
 
     def check(self) -> None:
         """Refuse a journal folder that is a symbolic link or not a folder."""
@@ -501,7 +523,7 @@ class JournalStore:
                         self._known[id(entry)] = (entry, name)
                     metas.append({**meta, "line": line_of(entry)})
                 stacks.append(metas)
-            self._fault("entries")
+            _commit_point("entries")
             index = {
                 "format": FORMAT,
                 "stage": self.stage_path.name,
@@ -511,7 +533,7 @@ class JournalStore:
             }
             folder.write_new(NEXT, (json.dumps(index, indent=1) + "\n").encode("utf-8"), mode)
             folder.sync()
-            self._fault("next")
+            _commit_point("next")
         except BaseException as exc:
             PreparedJournal(self, folder, new, set()).abort()
             if isinstance(exc, OSError):
@@ -594,11 +616,14 @@ class EditSession:
         # The stage file as this session read it: a save over it refuses when it changed since
         # (another writer), rather than lose that writer's update.
         self._read_sha = _sha_or_none(self.path) if self.path is not None else None
-        if load and self.store is not None:
-            with stage_lock.locked(self.path):
-                self.store.check()
-                self.store.recover()
-                present = self.store.exists()
+        present = False
+        if self.path is not None:
+            with _lock_if_writable(self.path):
+                remove_leftovers(self.path)
+                if load and self.store is not None:
+                    self.store.check()
+                    self.store.recover()
+                    present = self.store.exists()
             if present:
                 try:
                     self.store.load(self.editor.journal)
@@ -628,14 +653,16 @@ class EditSession:
         process editing the stage waits up to *lock_timeout* seconds, then fails."""
         from usd_artbody.stage.authoring import open_stage
 
-        stage_lock.acquire(path, lock_timeout)
+        locked = _acquire_if_writable(Path(path), lock_timeout)
         try:
             stage = open_stage(path, allow_outside=allow_outside)
             session = cls(stage, path, journal=journal, strict=strict)
         except BaseException:
-            stage_lock.release(path)
+            if locked:
+                stage_lock.release(path)
             raise
-        session._hold(Path(path))
+        if locked:
+            session._hold(Path(path))
         return session
 
     def _hold(self, path: Path) -> None:
@@ -754,18 +781,20 @@ class EditSession:
     def _commit(self, target: Path, store: JournalStore, backup: bool) -> tuple[Path, str]:
         """Write the stage and its journal so that every crash point is recoverable: (1) the
         stage to a flushed temporary file beside it, (2) the new journal entries and
-        ``index.next.json`` naming that file's SHA-256, (3) the backup, (4) the stage renamed
-        into place, (5) ``index.next.json`` renamed over ``index.json``. Up to (4) the old
-        stage and index stand (an open rolls a leftover ``index.next.json`` back); after (4)
-        the next open rolls it forward. A failure before (4) removes what was written."""
+        ``index.next.json`` naming that file's SHA-256, (3) the backup to a flushed temporary
+        file; then (4) the backup and the stage renamed into place, (5) ``index.next.json``
+        renamed over ``index.json``, (6) entry folders no longer used removed. Up to (4) the
+        old stage and index stand (an open rolls a leftover ``index.next.json`` back); after
+        (4) the next open rolls it forward. A failure before (4) removes what was written."""
         from usd_artbody.progress import report
         from usd_artbody.stage.authoring import commit_pending, export_pending
 
         pending = export_pending(
             self.stage.GetRootLayer(), target, temp_name=stage_temp_name(target)
         )
-        prepared = None
+        prepared = bak = None
         try:
+            _commit_point("exported")
             try:
                 digest = file_sha256(pending.path)
             except OSError as exc:
@@ -773,18 +802,25 @@ class EditSession:
             if self.keep_journal:
                 prepared = store.prepare(self.editor.journal, digest, self.line_of)
             if backup:
-                keep_backup(target)
+                bak = prepare_backup(target, backup_temp_name(target))
+            _commit_point("backup")
+            if bak is not None:
+                bak.commit()
             written = commit_pending(pending)
-        except BaseException:
+        except BaseException as exc:
             pending.discard()
+            if bak is not None:
+                bak.discard()
             if prepared is not None:
                 prepared.abort()
+            if isinstance(exc, OSError):
+                raise write_error(target, exc) from None
             raise
         report(f"saved {written}")
         if prepared is not None:
             try:
                 prepared.finish()
-            except WriteError as exc:  # the stage is written: the next open rolls forward
+            except (WriteError, OSError) as exc:  # the stage is written: the next open rolls on
                 self.warnings.append(f"{exc} (the next edit or undo completes it)")
         else:
             store.discard()  # it cannot describe the file any more
@@ -817,6 +853,28 @@ class EditSession:
         if self.store is not None and _same_file(self.store.stage_path, target):
             return self.store
         return JournalStore(target)
+
+
+def _acquire_if_writable(path: Path, timeout: float | None = None) -> bool:
+    """Take the stage's lock; False (no lock) when its folder cannot be written at all (a
+    read-only stage can still be read and listed; saving it fails naming the stage)."""
+    try:
+        stage_lock.acquire(path, timeout)
+    except stage_lock.StageLocked:
+        raise
+    except WriteError:
+        return False
+    return True
+
+
+@contextlib.contextmanager
+def _lock_if_writable(path: Path) -> Iterator[None]:
+    locked = _acquire_if_writable(path)
+    try:
+        yield
+    finally:
+        if locked:
+            stage_lock.release(path)
 
 
 def _release_all(paths: list[Path]) -> None:

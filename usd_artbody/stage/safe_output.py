@@ -133,6 +133,7 @@ class PendingFile:
         except OSError as exc:
             raise write_error(self.target, exc) from None
         self._done = False
+        self._flushed = False
 
     def write_bytes(self, data: bytes) -> None:
         """Replace the temporary file's content with *data*."""
@@ -159,17 +160,21 @@ class PendingFile:
         except OSError as exc:
             self.discard()
             raise write_error(self.target, exc) from None
+        self._flushed = True
 
     def commit(self) -> None:
-        """Flush, rename over the target, flush the folder."""
-        self.flush()
+        """Flush (unless :meth:`flush` was called), rename over the target, flush the folder
+        (best effort: the rename is done, whatever the folder's flush says)."""
+        if not self._flushed:
+            self.flush()
         try:
             os.replace(self.path, self.target)
-            self._done = True
-            fsync_folder(self.target.parent if str(self.target.parent) else ".")
         except OSError as exc:
             self.discard()
             raise write_error(self.target, exc) from None
+        self._done = True
+        with contextlib.suppress(OSError):
+            fsync_folder(self.target.parent if str(self.target.parent) else ".")
 
     def discard(self) -> None:
         """Remove the temporary file (nothing when it was committed or is gone)."""
@@ -199,9 +204,12 @@ def check_backup(target: str | os.PathLike[str]) -> Path:
     return bak
 
 
-def keep_backup(target: str | os.PathLike[str]) -> Path | None:
-    """Copy *target* (when it is a file) to ``TARGET.bak`` atomically, with *target*'s mode;
-    a ``.bak`` that is a symbolic link is refused. Returns the backup (None: no *target*)."""
+def prepare_backup(
+    target: str | os.PathLike[str], temp_name: str | None = None
+) -> PendingFile | None:
+    """A flushed copy of *target* (None when it is not a file) that, committed, becomes
+    ``TARGET.bak`` with *target*'s mode; a ``.bak`` that is a symbolic link is refused.
+    *temp_name*: as for :class:`PendingFile`."""
     bak = check_backup(target)
     if not os.path.isfile(target):
         return None
@@ -209,7 +217,7 @@ def keep_backup(target: str | os.PathLike[str]) -> Path | None:
         data = Path(target).read_bytes()
     except OSError as exc:
         raise WriteError(f"cannot read {os.fspath(target)} to back it up: {exc.strerror}") from None
-    pending = PendingFile(bak, mode=mode_for(target))
+    pending = PendingFile(bak, name=temp_name, mode=mode_for(target))
     pending.write_bytes(data)
-    pending.commit()
-    return bak
+    pending.flush()
+    return pending

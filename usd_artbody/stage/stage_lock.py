@@ -85,7 +85,9 @@ def acquire(stage_path: str | os.PathLike[str], timeout: float | None = None) ->
         except OSError as exc:
             if exc.errno == errno.ELOOP:
                 refuse_link(path, "stage lock")
-            raise WriteError(f"cannot lock {stage_path} ({path}): {exc.strerror}") from None
+            raise WriteError(
+                f"cannot write {stage_path}: {exc.strerror} (taking its lock {path.name})"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
