@@ -860,9 +860,7 @@ def _acquire_if_writable(path: Path, timeout: float | None = None) -> bool:
     read-only stage can still be read and listed; saving it fails naming the stage)."""
     try:
         stage_lock.acquire(path, timeout)
-    except stage_lock.StageLocked:
-        raise
-    except WriteError:
+    except stage_lock.LockUnavailable:
         return False
     return True
 

@@ -36,6 +36,10 @@ class StageLocked(WriteError):
     """Another process holds the stage's lock and did not release it in time."""
 
 
+class LockUnavailable(WriteError):
+    """The lock file cannot be made (a read-only folder): no writer can be there either."""
+
+
 def lock_path(stage_path: str | os.PathLike[str]) -> Path:
     """``STAGE.artbody-lock`` beside the stage file."""
     p = Path(stage_path)
@@ -85,7 +89,7 @@ def acquire(stage_path: str | os.PathLike[str], timeout: float | None = None) ->
         except OSError as exc:
             if exc.errno == errno.ELOOP:
                 refuse_link(path, "stage lock")
-            raise WriteError(
+            raise LockUnavailable(
                 f"cannot write {stage_path}: {exc.strerror} (taking its lock {path.name})"
             ) from None
         try:
