@@ -6,8 +6,10 @@ Every front end that edits a stage *file* (the ``artbody`` editing subcommands, 
 the **root layer**) and the journal kept on disk::
 
     human.usda
+    human.usda.artbody-lock   while a process edits it (its pid)
     human.usda.artbody-journal/
         index.json        format, the stage file's name and SHA-256, the undo and redo stacks
+        index.next.json   only while a save commits (see "Commit protocol")
         e00001/           one folder per journal entry: its snapshots as .usda layers
             before-0.usda
             after-0.usda
@@ -22,8 +24,27 @@ read their snapshots only when undone or redone.
 **Invalidation.** ``index.json`` records the SHA-256 of the stage file as the journal last left
 it. A stage file that no longer matches (edited by hand or by another program, or written by a
 run with ``--no-journal``) makes the journal stale: editing commands discard it with a warning
-and start a new one, ``undo``/``redo`` refuse with :class:`StaleJournal`. Journals are not
-locked: one writer at a time.
+and start a new one, ``undo``/``redo`` refuse with :class:`StaleJournal`.
+
+**Safety.** The journal is read and written only inside its folder: the folder is refused
+when it is a symbolic link (:class:`UnsafeJournal`, never followed, never discarded), every
+file and entry folder in it is opened relative to the folder's descriptor with
+``O_NOFOLLOW``, and every name read from ``index.json`` must be one the journal writes
+(``eNNNNN``, ``before-K.usda``, ``after-K.usda``): an absolute path, ``..`` or a separator is
+refused, naming the element. Journal files get the stage's permission bits.
+
+**One writer.** :meth:`EditSession.open` takes the stage's lock
+(:mod:`usd_artbody.stage.stage_lock`) and holds it until :meth:`EditSession.close`; every save
+takes the target's lock, and refuses to overwrite the session's file when it changed since the
+session read it.
+
+**Commit protocol** (:meth:`EditSession._commit`): the stage is exported to a flushed temporary
+file beside it; the new entries and ``index.next.json`` (naming that file's SHA-256) are
+written and flushed; the backup is copied to a flushed temporary file; then the backup and the
+stage are renamed into place, ``index.next.json`` is renamed over ``index.json`` and unused
+entry folders go. A failure before the stage's rename removes everything written (stage, index
+and backup as they were); opening the stage after a crash rolls a leftover ``index.next.json``
+forward when the stage is the one it names, else back, and removes the temporary files.
 
 **Outputs.** Writing the edited stage to another file (``-o OUT``, the shell's ``save PATH``)
 gives OUT the journal: the source's history (copied, the source's own journal untouched) plus
