@@ -399,9 +399,12 @@ def _check_full_disk_edit(stage: Path, r, before: dict[str, str], history: list[
     return True
 
 
-def test_a_full_disk_is_one_line_and_leaves_nothing(small_disk, tmp_path: Path) -> None:
-    if small_disk is None:
-        pytest.fail("mounting a tmpfs is refused here: see the injected-ENOSPC test below")
+def test_a_full_disk_is_one_line_and_leaves_nothing(small_disk, tmp_path: Path, monkeypatch):
+    if small_disk is None:  # mounting refused here: ENOSPC injected at every flush instead
+        stage = tmp_path / "h.usda"
+        assert run_cli("new", stage).code == 0
+        _fail_each_flush(stage, monkeypatch)
+        return
     disk = small_disk
     stage = disk / "h.usda"
     assert run_cli("new", stage).code == 0
@@ -426,6 +429,10 @@ def test_a_full_disk_is_one_line_and_leaves_nothing(small_disk, tmp_path: Path) 
 def test_a_write_error_at_every_flush_leaves_nothing(stage: Path, monkeypatch) -> None:
     """The same guarantee without a small disk: ENOSPC from the k-th ``fsync`` of a save (a
     full disk often shows there first), for every k until a save gets through."""
+    _fail_each_flush(stage, monkeypatch)
+
+
+def _fail_each_flush(stage: Path, monkeypatch) -> None:
     real_fsync = os.fsync
     failed = 0
     for k in range(1, 40):
@@ -448,10 +455,20 @@ def test_a_write_error_at_every_flush_leaves_nothing(stage: Path, monkeypatch) -
     assert r.code == 0
 
 
-def test_an_unwritable_output_is_one_line_naming_it(tmp_path: Path, human_stage: Path) -> None:
+def test_an_unwritable_output_is_one_line_naming_it(
+    tmp_path: Path, human_stage: Path, monkeypatch
+) -> None:
     ro = tmp_path / "ro"
-    if not _mount(ro, "ro,size=1m"):
-        pytest.fail("mounting a read-only tmpfs is refused here")
+    mounted = _mount(ro, "ro,size=1m")
+    if not mounted:  # mounting refused here: EROFS injected for every file made under ro/
+        real_open = os.open
+
+        def ro_open(path, flags, *args, **kwargs):
+            if str(path).startswith(str(ro)) and flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT):
+                raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(path))
+            return real_open(path, flags, *args, **kwargs)
+
+        monkeypatch.setattr(os, "open", ro_open)
     try:
         for args, name in (
             (("new", ro / "n.usda"), "n.usda"),
@@ -461,4 +478,5 @@ def test_an_unwritable_output_is_one_line_naming_it(tmp_path: Path, human_stage:
             r = run_cli(*args)
             _one_line_error(r, "cannot write", str(ro / name), "Read-only file system")
     finally:
-        subprocess.run(["umount", "-l", str(ro)], check=False)
+        if mounted:
+            subprocess.run(["umount", "-l", str(ro)], check=False)
