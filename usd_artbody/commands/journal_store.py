@@ -782,6 +782,9 @@ class EditSession:
         if target is None:
             raise CommandError("the stage has no file yet: save it to a path")
         self._check_has_body(target)
+        from usd_artbody.stage.authoring import output_target
+
+        output_target(target)  # the folder must exist (before its lock is made there)
         own = self.path is not None and _same_file(self.path, target)
         if backup is None:
             backup = not own

@@ -116,7 +116,8 @@ def _renamed_into_place(target: Path) -> None:
     here; the test suite hooks it to validate every USD stage the tool writes)."""
 
 
-def _output_target(path: str | os.PathLike[str]) -> Path:
+def output_target(path: str | os.PathLike[str]) -> Path:
+    """*path* as an output: refused when it holds a NUL or its folder does not exist."""
     if "\0" in os.fspath(path):
         raise InputError(f"{os.fspath(path)!r}: a file name cannot hold a NUL character")
     target = Path(path)
@@ -136,7 +137,7 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     read-only folder) becomes one :class:`~usd_artbody.stage.safe_output.WriteError` naming
     *path*.
     """
-    target = _output_target(path)
+    target = output_target(path)
     pending = PendingFile(target)
     try:
         yield pending.path
@@ -166,7 +167,7 @@ def export_pending(
     """Export *layer* (re-anchored for *path*, see :func:`reanchored_for`) to a flushed
     temporary file beside *path*; the caller commits it with :func:`commit_pending` or
     discards it. *temp_name*: a fixed temporary name (for writers holding the stage lock)."""
-    target = _output_target(path)
+    target = output_target(path)
     if target.suffix.lower() not in (".usda", ".usdc", ".usd"):
         raise ArtBodyError(f"{target}: output must be .usda, .usdc or .usd")
     layer = reanchored_for(layer, target)
