@@ -205,7 +205,7 @@ def test_features_names_types_orders(tmp_path: Path) -> None:
     # The root and the joint with position channels are free; the rest ball.
     assert [j.joint_type for j in joints] == ["free", "ball", "ball", "free", "ball", "ball"]
     assert [j.rotation_order for j in joints] == ["ZYX", "ZYX", "XZY", "XYZ", "YXZ", "ZXY"]
-    assert body.name == "Features"
+    assert body.name == "features"  # the file stem, spelt as in the file name
 
 
 # -- round trips -------------------------------------------------------------------------------
@@ -259,7 +259,7 @@ def test_export_a_keyed_human20_and_read_it_back(human_stage: Path, tmp_path: Pa
     assert validate(keyed_stage) == []
     src = Body.find(keyed_stage)
     stage2, body2 = _new_from(out, tmp_path)
-    assert stage2.GetDefaultPrim().GetName() == "Exported"
+    assert stage2.GetDefaultPrim().GetName() == "exported"  # the stem's own spelling
     for t in range(5):
         w1, _, _ = _stage_fk(src, float(t))
         w2, _, _ = _stage_fk(body2, float(t))

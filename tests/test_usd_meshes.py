@@ -9,10 +9,8 @@ import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats.tessellate import USD
 from usd_artbody.formats.usd_meshes import (
-    ROUND_SIDES,
-    SPHERE_SLICES,
-    SPHERE_STACKS,
     UsdMeshError,
     UsdMeshWarning,
     load_usd_meshes,
@@ -212,23 +210,25 @@ def test_implicit_shapes(tmp_path: Path):
     assert _outward(box, [1, 0, 0])
 
     assert ball.primitive == {"type": "Sphere", "radius": 0.5, "matrix": ball.primitive["matrix"]}
-    n_faces = SPHERE_SLICES * SPHERE_STACKS
+    n_faces = USD.sphere_slices * USD.sphere_bands
     assert ball.face_count == n_faces == 288
-    assert len(ball.points) == 2 + SPHERE_SLICES * (SPHERE_STACKS - 1) == 266
+    assert len(ball.points) == 2 + USD.sphere_slices * (USD.sphere_bands - 1) == 266
     np.testing.assert_allclose(np.linalg.norm(ball.points, axis=1), 0.5)
     assert _outward(ball, [0, 0, 0])
 
     assert rod.primitive["axis"] == "X" and rod.primitive["height"] == 2.0
-    assert rod.face_count == 3 * ROUND_SIDES and len(rod.points) == 2 * ROUND_SIDES + 2
+    assert (
+        rod.face_count == 3 * USD.cylinder_sides and len(rod.points) == 2 * USD.cylinder_sides + 2
+    )
     np.testing.assert_allclose(rod.points[:, 0].min(), -1.0)
     np.testing.assert_allclose(rod.points[:, 0].max(), 1.0)
     np.testing.assert_allclose(np.hypot(rod.points[:-2, 1], rod.points[:-2, 2]), 0.25)
     assert _outward(rod, [0, 0, 0])
 
-    assert hat.primitive["axis"] == "Y" and hat.face_count == 2 * ROUND_SIDES
-    apex = hat.points[ROUND_SIDES]
+    assert hat.primitive["axis"] == "Y" and hat.face_count == 2 * USD.cylinder_sides
+    apex = hat.points[USD.cylinder_sides]
     np.testing.assert_allclose(apex, [0, 12, 0])  # +height/2 along Y, moved by 10
-    np.testing.assert_allclose(hat.points[:ROUND_SIDES, 1], 8.0)
+    np.testing.assert_allclose(hat.points[: USD.cylinder_sides, 1], 8.0)
     assert _outward(hat, [0, 9, 0])
     np.testing.assert_allclose(
         hat.primitive["matrix"], np.array(Gf.Matrix4d().SetTranslate((0, 10, 0)))

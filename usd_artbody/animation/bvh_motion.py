@@ -103,6 +103,7 @@ from usd_artbody.formats.bvh import (
     load_bvh,
     write_bvh,
 )
+from usd_artbody.formats.names import body_name
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import (
     quat_about,
@@ -135,8 +136,8 @@ def prim_names(bvh: BvhFile) -> list[str]:
 
 
 def body_name_for(path: str | os.PathLike[str]) -> str:
-    """The body prim name a BVH file gets: its file stem, capitalised, as an identifier."""
-    return Tf.MakeValidIdentifier(Path(path).stem.capitalize() or "Body")
+    """The body prim name a BVH file gets: its file stem as an identifier, case kept."""
+    return body_name(path)
 
 
 def bvh_skeleton_spec(

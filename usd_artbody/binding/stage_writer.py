@@ -12,6 +12,7 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom
 
 from usd_artbody.binding.bind import BindResult
+from usd_artbody.formats.names import prim_names
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import (
     matrix_to_quat,
@@ -30,7 +31,6 @@ from usd_artbody.stage.mesh_authoring import (
     _primitive_prim,
     author_mesh,
     record_source,
-    unique_names,
 )
 
 
@@ -130,7 +130,7 @@ def write_binding(
             taken[j] = [c.GetName() for c in stage.GetPrimAtPath(joint_path).GetChildren()]
         whole = len(piece.faces) == fs.face_count
         base = fs.name if whole else f"{fs.name}_{rig.names[j]}"
-        (name,) = unique_names([base], taken[j])
+        (name,) = prim_names([base], taken[j])
         taken[j].append(name)
         path = joint_path.AppendChild(name)
         inv = np.linalg.inv(world[j])

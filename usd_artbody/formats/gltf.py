@@ -16,7 +16,7 @@ Conventions
 - **Node paths** are ``node[n]/mesh[m]/primitive[p]`` with glTF's own array indices;
   ``group_path`` holds the names of the node and its named ancestors, root first.
 - **Names**: the mesh's name, else the node's, else ``mesh_<m>``; made unique over the file with
-  ``_1``, ``_2``... suffixes (see :func:`usd_artbody.formats.meshes.unique_names`).
+  ``_1``, ``_2``... suffixes (see :func:`usd_artbody.formats.names.unique_names`).
 - **Order**: points are the primitive's own vertices in accessor order (nothing merged or
   dropped) and face ``i`` is triangle ``i`` of the primitive: indices ``3i..3i+2`` for
   TRIANGLES, and glTF's formulas for TRIANGLE_STRIP and TRIANGLE_FAN. POINTS and LINES
@@ -56,7 +56,7 @@ import numpy as np
 from pxr import Tf
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats.meshes import unique_names
+from usd_artbody.formats.names import unique_names
 from usd_artbody.model.faceset import FaceSet
 
 _GLB_MAGIC = b"glTF"

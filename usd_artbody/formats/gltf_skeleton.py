@@ -8,9 +8,9 @@ import os
 from pathlib import Path
 
 import numpy as np
-from pxr import Tf
 
 from usd_artbody.formats.gltf import GltfSkin, load_gltf_skin
+from usd_artbody.formats.names import identifier
 from usd_artbody.model.link_estimation import estimate_tails
 from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
@@ -28,13 +28,14 @@ def gltf_skeleton_spec(path: str | os.PathLike[str], skin: int = 0) -> SkeletonS
 
 
 def skeleton_spec_from_skin(sk: GltfSkin, name: str = "Body") -> SkeletonSpec:
+    """The skin's joints as a SkeletonSpec named *name* (made an identifier, case kept)."""
     pos = sk.bind_world[:, :3, 3]
     pts = skin_points(sk)
     tails = estimate_tails(pos, sk.parents, pts)
     ext = (pts if len(pts) else pos).max(axis=0) - (pts if len(pts) else pos).min(axis=0)
     up = "Z" if ext[2] > ext[1] and ext[2] >= ext[0] else "Y"
     forward = (0.0, -1.0, 0.0) if up == "Z" else (0.0, 0.0, 1.0)
-    spec = SkeletonSpec(Tf.MakeValidIdentifier(name.capitalize() or "Body"), [], up, 1.0, forward)
+    spec = SkeletonSpec(identifier(name, "Body"), [], up, 1.0, forward)
     for i, jname in enumerate(sk.joint_names):
         p = int(sk.parents[i])
         spec.joints.append(

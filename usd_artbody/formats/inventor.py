@@ -47,7 +47,7 @@ Conventions
   determinant), baked into the world-space points, flips it. Primitives are always
   counter-clockwise before their transform.
 - **Primitives** (Cube, Sphere, Cylinder, Cone) are tessellated as documented in
-  :mod:`usd_artbody.formats._inventor_primitives` (12 / 200 / 64 / 48 triangles) and carry
+  :mod:`usd_artbody.formats.tessellate` (12 / 200 / 64 / 48 triangles) and carry
   ``primitive = {"type", size fields, "matrix"}`` so a caller may keep them implicit.
   They take the first diffuse colour (Inventor's per-part colouring is not reproduced).
 - **File** (and VRML's ``WWWInline`` with a local name) reads the named file relative to the
@@ -84,8 +84,8 @@ from typing import IO, Any
 
 import numpy as np
 
-from usd_artbody.formats import _inventor_primitives as primitives
 from usd_artbody.formats import _inventor_shapes as shapes
+from usd_artbody.formats import tessellate
 from usd_artbody.formats._inventor_ascii import AsciiParser
 from usd_artbody.formats._inventor_binary import BinaryParser
 from usd_artbody.formats._inventor_nodes import SHAPE_TYPES
@@ -99,7 +99,8 @@ from usd_artbody.formats._inventor_tree import (
     deep_recursion,
     field_segment,
 )
-from usd_artbody.model.faceset import FaceSet
+from usd_artbody.formats.names import unique_names
+from usd_artbody.model.faceset import FaceSet, fan_triangles
 
 __all__ = [
     "MAX_DEPTH",
@@ -669,20 +670,10 @@ class _Traversal:
         self.skipped[node_type] = (count + 1, first, reason)
 
     def _make_names_unique(self) -> None:
-        taken = {fs.name for fs in self.facesets}
-        used: set[str] = set()
-        next_suffix: dict[str, int] = {}
-        for fs in self.facesets:
-            if fs.name not in used:
-                used.add(fs.name)
-                continue
-            base = fs.name
-            k = next_suffix.get(base, 1)
-            while f"{base}_{k}" in taken or f"{base}_{k}" in used:
-                k += 1
-            next_suffix[base] = k + 1
-            fs.name = f"{base}_{k}"
-            used.add(fs.name)
+        for fs, name in zip(
+            self.facesets, unique_names([f.name for f in self.facesets]), strict=True
+        ):
+            fs.name = name
 
     def _error(self, node: InventorNode, path: list[str], message: str) -> InventorError:
         return InventorError(message, node.source, node.location or None, "/".join(path))
@@ -1076,21 +1067,23 @@ class _Traversal:
         t = node.type
         if t == "Cube":
             size = tuple(float(f.get(k, 2.0)) for k in ("width", "height", "depth"))
-            points, counts, indices = primitives.cube(*size)
+            points, counts, indices = tessellate.box(*size)
+            indices = fan_triangles(counts, indices).ravel()  # 12 triangles, as Inventor draws
+            counts = np.full(len(indices) // 3, 3, dtype=np.int32)
             info: dict[str, Any] = {"type": "Cube", "size": size}
         elif t == "Sphere":
             radius = float(f.get("radius", 1.0))
-            points, counts, indices = primitives.sphere(radius)
+            points, counts, indices = tessellate.sphere(radius)
             info = {"type": "Sphere", "radius": radius}
         elif t == "Cylinder":
-            parts = self._parts(f, primitives.CYLINDER_PARTS)
+            parts = self._parts(f, tessellate.CYLINDER_PARTS)
             radius, height = float(f.get("radius", 1.0)), float(f.get("height", 2.0))
-            points, counts, indices = primitives.cylinder(radius, height, parts)
+            points, counts, indices = tessellate.cylinder(radius, height, parts=parts)
             info = {"type": "Cylinder", "radius": radius, "height": height, "parts": parts}
         else:
-            parts = self._parts(f, primitives.CONE_PARTS)
+            parts = self._parts(f, tessellate.CONE_PARTS)
             radius, height = float(f.get("bottomRadius", 1.0)), float(f.get("height", 2.0))
-            points, counts, indices = primitives.cone(radius, height, parts)
+            points, counts, indices = tessellate.cone(radius, height, parts=parts)
             info = {"type": "Cone", "bottomRadius": radius, "height": height, "parts": parts}
         if len(counts) == 0:
             return

@@ -19,7 +19,6 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +31,7 @@ from usd_artbody.formats.inventor import (
     _transform_matrix,
     traverse_inventor,
 )
+from usd_artbody.formats.names import body_name, prim_names
 from usd_artbody.model.faceset import FaceSet
 from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
@@ -183,28 +183,6 @@ def _shape_name(kit: InventorNode) -> str | None:
     return shape.display_name if isinstance(shape, InventorNode) else None
 
 
-def _identifier(name: str) -> str:
-    """A valid USD identifier from a label or DEF name: ``"lt thigh"`` -> ``lt_thigh``."""
-    ident = re.sub(r"[^A-Za-z0-9_]+", "_", name).strip("_")
-    if not ident:
-        return "joint"
-    return f"_{ident}" if ident[0].isdigit() else ident
-
-
-def _unique_names(raw: list[str]) -> list[str]:
-    used: set[str] = set(_RESERVED)
-    out = []
-    for name in raw:
-        base = _identifier(name)
-        candidate, k = base, 0
-        while candidate in used:
-            k += 1
-            candidate = f"{base}_{k}"
-        used.add(candidate)
-        out.append(candidate)
-    return out
-
-
 def _owner(node_path: str, by_path: dict[str, int]) -> int | None:
     """The joint whose path is the longest proper prefix of ``node_path``."""
     parts = node_path.split("/")
@@ -329,7 +307,7 @@ def inventor_skeleton(
         joints = collector.kits
     if not joints:
         raise InputError("no '... motion' Separators: not an articulated Inventor model", source)
-    names = _unique_names([j.raw_name for j in joints])
+    names = prim_names([j.raw_name for j in joints], _RESERVED, default="joint")
     positions = np.array(
         [j.position if j.position is not None else _apply(j.entry, np.zeros(3)) for j in joints]
     )
@@ -347,8 +325,7 @@ def inventor_skeleton(
     points = [_used_points(c) for c in carried]
     extent = float(np.abs(np.concatenate([positions, *points])).max(initial=0.0))
     tails = _tails(joints, positions, points, 1e-9 * max(extent, 1e-3))
-    stem = _identifier(Path(source).stem)
-    spec = SkeletonSpec(stem if stem != "joint" else "Body", up_axis="Y")
+    spec = SkeletonSpec(body_name(source), up_axis="Y")
     for i, joint in enumerate(joints):
         tail = tails[i]
         spec.joints.append(

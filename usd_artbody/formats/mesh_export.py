@@ -16,6 +16,7 @@ import numpy as np
 from pxr import Usd
 
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.formats.names import prim_names
 from usd_artbody.model.faceset import fan_triangles
 from usd_artbody.stage.authoring import atomic_output
 
@@ -38,8 +39,8 @@ def export_meshes(stage: Usd.Stage, out: str | Path, time: float | None = None) 
         raise ArtBodyError(f"{stage.GetRootLayer().identifier}: no geometry to export")
     scene = trimesh.Scene()
     meshes = []
-    used: set[str] = set()
-    for g in geoms:
+    names = prim_names([g.path.rsplit("/", 1)[-1] for g in geoms])  # the pieces' prim names
+    for g, name in zip(geoms, names, strict=True):
         faces = fan_triangles(g.counts, g.indices)
         rgba = np.array([*(round(255 * c) for c in g.color), 255], dtype=np.uint8)
         mesh = trimesh.Trimesh(
@@ -48,12 +49,6 @@ def export_meshes(stage: Usd.Stage, out: str | Path, time: float | None = None) 
             face_colors=np.tile(rgba, (len(faces), 1)),
             process=False,
         )
-        name = g.path.rsplit("/", 1)[-1] or "mesh"  # the piece's prim name
-        base, k = name, 1
-        while name in used:  # names must be unique in a scene
-            k += 1
-            name = f"{base}_{k}"
-        used.add(name)
         scene.add_geometry(mesh, node_name=name, geom_name=name)
         meshes.append(mesh)
     triangles = int(sum(len(m.faces) for m in meshes))

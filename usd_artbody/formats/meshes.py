@@ -57,13 +57,14 @@ import math
 import os
 import re
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats.names import unique_names
 from usd_artbody.model.faceset import FaceSet
 
 _MTL_DEFAULT_KD = (0.8, 0.8, 0.8)
@@ -75,40 +76,6 @@ class MeshFileError(InputError):
 
 class MeshWarning(UserWarning):
     """Something in a mesh file was skipped while reading it."""
-
-
-def unique_names(names: Sequence[str]) -> list[str]:
-    """Make names unique the way every reader here does: ``_1``, ``_2``... suffixes.
-
-    The first occurrence of a name keeps it; later ones get the smallest suffix not already
-    taken by any name in the list.
-
-    Parameters
-    ----------
-    names
-        Names in order.
-
-    Returns
-    -------
-    list of str
-        Same length and order.
-    """
-    taken = set(names)
-    used: set[str] = set()
-    next_suffix: dict[str, int] = {}
-    result = []
-    for name in names:
-        if name not in used:
-            used.add(name)
-            result.append(name)
-            continue
-        k = next_suffix.get(name, 1)
-        while f"{name}_{k}" in taken or f"{name}_{k}" in used:
-            k += 1
-        next_suffix[name] = k + 1
-        used.add(f"{name}_{k}")
-        result.append(f"{name}_{k}")
-    return result
 
 
 def load_mesh_file(path: str | os.PathLike[str]) -> list[FaceSet]:

@@ -20,13 +20,9 @@ once per instance) and returns world-space FaceSets:
 - **Cube, Sphere, Cylinder, Cone** are tessellated (below) and carry ``primitive = {"type",
   "size" | "radius" [, "height", "axis"], "matrix"}`` with ``matrix`` the 4x4 world matrix
   (row-vector convention, as ``GfMatrix4d``), so a caller may keep them implicit.
-  Tessellation, in the prim's own space, faces counter-clockwise seen from outside:
-  Cube: 8 corners, 6 quads. Sphere: poles on Z, :data:`SPHERE_SLICES` (24) slices and
-  :data:`SPHERE_STACKS` (12) stacks: triangle fans at the poles, quads between (288 faces,
-  266 points). Cylinder: :data:`ROUND_SIDES` (24) side quads and two caps of 24 triangles
-  round a centre point (72 faces, 50 points). Cone: apex at +height/2 on the axis, 24 side
-  triangles and a base of 24 triangles round a centre point (48 faces, 26 points). ``axis``
-  X / Y map the Z-axis shape by the cyclic permutations (x, y, z) -> (z, x, y) / (y, z, x).
+  Tessellation, in the prim's own space, by :mod:`usd_artbody.formats.tessellate` at its
+  :data:`~usd_artbody.formats.tessellate.USD` resolution (Sphere poles on Z: 288 faces, 266
+  points; Cylinder 72 faces, 50 points; Cone 48 faces, 26 points; Cube 6 quads).
   ``extent`` is ignored.
 
 Names are prim names (a subset's own name), made unique with ``_1``, ``_2``... suffixes;
@@ -43,23 +39,17 @@ from __future__ import annotations
 
 import os
 import warnings
-from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats.meshes import face_corners, unique_names
+from usd_artbody.formats import tessellate
+from usd_artbody.formats.meshes import face_corners
+from usd_artbody.formats.names import unique_names
 from usd_artbody.formats.usd_assets import open_input_stage
 from usd_artbody.model.faceset import FaceSet
-
-SPHERE_SLICES = 24
-"""Segments round the sphere's Z axis."""
-SPHERE_STACKS = 12
-"""Bands of the sphere from pole to pole."""
-ROUND_SIDES = 24
-"""Sides of tessellated cylinders and cones."""
 
 _IMPLICIT = ("Cube", "Sphere", "Cylinder", "Cone")
 
@@ -440,19 +430,19 @@ def implicit_shape(
     params: dict[str, Any]
     if kind == "Cube":
         size = float(UsdGeom.Cube(prim).GetSizeAttr().Get(t))
-        points, counts, indices = cube(size)
+        points, counts, indices = tessellate.box(size, size, size)
         params = {"size": size}
     elif kind == "Sphere":
         radius = float(UsdGeom.Sphere(prim).GetRadiusAttr().Get(t))
-        points, counts, indices = sphere(radius)
+        points, counts, indices = tessellate.sphere(radius, tessellate.USD, "Z")
         params = {"radius": radius}
     elif kind in ("Cylinder", "Cone"):
         shape = UsdGeom.Cylinder(prim) if kind == "Cylinder" else UsdGeom.Cone(prim)
         radius = float(shape.GetRadiusAttr().Get(t))
         height = float(shape.GetHeightAttr().Get(t))
         axis = str(shape.GetAxisAttr().Get(t))
-        maker = cylinder if kind == "Cylinder" else cone
-        points, counts, indices = maker(radius, height, axis)
+        maker = tessellate.cylinder if kind == "Cylinder" else tessellate.cone
+        points, counts, indices = maker(radius, height, tessellate.USD, axis=axis)
         params = {"radius": radius, "height": height, "axis": axis}
     else:
         raise ValueError(f"{prim.GetPath()}: {kind or 'typeless'} is no implicit shape")
@@ -487,120 +477,3 @@ def _split_colors(
     if interpolation == "constant" or np.all(values == values[0]):
         return first, None
     return first, (values, interpolation)
-
-
-# -- tessellation of implicit shapes (prim space, axis Z unless given) ----------------------------
-
-
-def _on_axis(points: np.ndarray, axis: str) -> np.ndarray:
-    """Map a Z-axis shape to ``axis`` by a cyclic permutation (a rotation)."""
-    if axis == "X":
-        return points[:, [2, 0, 1]]
-    if axis == "Y":
-        return points[:, [1, 2, 0]]
-    return points
-
-
-def _ring(radius: float, z: float, sides: int) -> np.ndarray:
-    angle = np.arange(sides) * (2.0 * np.pi / sides)
-    return np.stack([radius * np.cos(angle), radius * np.sin(angle), np.full(sides, z)], axis=1)
-
-
-def _faces(blocks: Iterable[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    blocks = [b for b in blocks if len(b)]
-    counts = np.concatenate([np.full(len(b), b.shape[1], dtype=np.int32) for b in blocks])
-    return counts, np.concatenate([b.ravel() for b in blocks]).astype(np.int32)
-
-
-def cube(size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tessellate a USD Cube of edge ``size`` centred on the origin: 8 points, 6 quads.
-
-    Returns
-    -------
-    (points, counts, indices)
-        (8, 3) float64, (6,) and (24,) int32.
-    """
-    h = size / 2.0
-    points = np.array(
-        [[x, y, z] for z in (-h, h) for y in (-h, h) for x in (-h, h)], dtype=np.float64
-    )  # corner k has x = bit 0, y = bit 1, z = bit 2
-    quads = np.array(
-        [
-            [0, 2, 3, 1],  # -z
-            [4, 5, 7, 6],  # +z
-            [0, 4, 6, 2],  # -x
-            [1, 3, 7, 5],  # +x
-            [0, 1, 5, 4],  # -y
-            [2, 6, 7, 3],  # +y
-        ]
-    )
-    counts, indices = _faces([quads])
-    return points, counts, indices
-
-
-def sphere(radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tessellate a USD Sphere: poles on Z, fans at the poles, quads between.
-
-    Returns
-    -------
-    (points, counts, indices)
-        266 points and 288 faces at the default resolution.
-    """
-    s, stacks = SPHERE_SLICES, SPHERE_STACKS
-    polar = np.arange(1, stacks) * (np.pi / stacks)
-    rings = [_ring(radius * np.sin(t), radius * np.cos(t), s) for t in polar]
-    points = np.concatenate([[[0.0, 0.0, radius]], *rings, [[0.0, 0.0, -radius]]])
-    j = np.arange(s)
-    nxt = (j + 1) % s
-    south = len(points) - 1
-
-    def ring(k: int, col: np.ndarray) -> np.ndarray:
-        return 1 + k * s + col
-
-    top = np.stack([np.zeros(s, dtype=np.int64), ring(0, j), ring(0, nxt)], axis=1)
-    quads = [
-        np.stack([ring(k, j), ring(k + 1, j), ring(k + 1, nxt), ring(k, nxt)], axis=1)
-        for k in range(stacks - 2)
-    ]
-    bottom = np.stack([np.full(s, south), ring(stacks - 2, nxt), ring(stacks - 2, j)], axis=1)
-    counts, indices = _faces([top, *quads, bottom])
-    return points, counts, indices
-
-
-def cylinder(radius: float, height: float, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tessellate a USD Cylinder centred on the origin: side quads, two fan caps.
-
-    Returns
-    -------
-    (points, counts, indices)
-        50 points and 72 faces at the default resolution.
-    """
-    n, h = ROUND_SIDES, height / 2.0
-    points = np.concatenate(
-        [_ring(radius, -h, n), _ring(radius, h, n), [[0.0, 0.0, h], [0.0, 0.0, -h]]]
-    )
-    j = np.arange(n)
-    nxt = (j + 1) % n
-    sides = np.stack([j, nxt, n + nxt, n + j], axis=1)
-    top = np.stack([np.full(n, 2 * n), n + j, n + nxt], axis=1)
-    bottom = np.stack([np.full(n, 2 * n + 1), nxt, j], axis=1)
-    counts, indices = _faces([sides, top, bottom])
-    return _on_axis(points, axis), counts, indices
-
-
-def cone(radius: float, height: float, axis: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Tessellate a USD Cone centred on the origin, apex at +height/2: side and base fans.
-
-    Returns
-    -------
-    (points, counts, indices)
-        26 points and 48 faces at the default resolution.
-    """
-    n, h = ROUND_SIDES, height / 2.0
-    points = np.concatenate([_ring(radius, -h, n), [[0.0, 0.0, h], [0.0, 0.0, -h]]])
-    j = np.arange(n)
-    nxt = (j + 1) % n
-    sides = np.stack([j, nxt, np.full(n, n)], axis=1)
-    base = np.stack([np.full(n, n + 1), nxt, j], axis=1)
-    counts, indices = _faces([sides, base])
-    return _on_axis(points, axis), counts, indices

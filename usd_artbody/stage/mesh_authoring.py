@@ -9,30 +9,16 @@ FromNumpy``). :func:`read_facesets` reads what ``import`` wrote back, with its p
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
-from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdShade, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 
+from usd_artbody.formats.names import prim_names
 from usd_artbody.model import schema as S
 from usd_artbody.model.faceset import FaceSet
 
 LOOKS = "Looks"
-
-
-def unique_names(names: Iterable[str], taken: Iterable[str] = ()) -> list[str]:
-    """Valid USD identifiers for *names*, made unique (``_1``, ``_2``... on clashes)."""
-    used = set(taken)
-    out = []
-    for raw in names:
-        base = Tf.MakeValidIdentifier(raw or "mesh")
-        name, k = base, 0
-        while name in used:
-            k += 1
-            name = f"{base}_{k}"
-        used.add(name)
-        out.append(name)
-    return out
 
 
 def material_for(stage: Usd.Stage, scope: Sdf.Path, color: Sequence[float]) -> UsdShade.Material:
@@ -187,7 +173,7 @@ def author_facesets(
     parent chain is identity). Returns the prim paths, in faceset order."""
     UsdGeom.Scope.Define(stage, parent) if not stage.GetPrimAtPath(parent) else None
     taken = [c.GetName() for c in stage.GetPrimAtPath(parent).GetChildren()]
-    names = unique_names([fs.name for fs in facesets], taken)
+    names = prim_names([fs.name for fs in facesets], taken)
     paths = []
     for fs, name in zip(facesets, names, strict=True):
         path = parent.AppendChild(name)
