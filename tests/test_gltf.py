@@ -470,7 +470,7 @@ def test_external_buffer_and_refused_paths(tmp_path: Path):
         ("../outside.bin", "outside"),
         (str(tmp_path / "sub" / "data one.bin"), "absolute"),
         ("http://example.invalid/a.bin", "not a relative file path"),
-        ("missing.bin", "cannot read"),
+        ("missing.bin", "cannot open: No such file"),
         ("data:application/octet-stream;base64,@@@", "base64"),
     ]:
         doc["buffers"] = [{"byteLength": len(b.bin), "uri": uri}]

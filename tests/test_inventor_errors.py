@@ -98,7 +98,11 @@ EXPECTED = {
         "File names 'missing.iv': no such file",
     ),
     "file_self.iv": ("line 3:5", "Separator[0]/File[0]", "File 'file_self.iv' includes itself"),
-    "file_absolute.iv": ("line 3:5", "Separator[0]/File[0]", "File names '/etc/hostname', outside"),
+    "file_absolute.iv": (
+        "line 3:5",
+        "Separator[0]/File[0]",
+        "File names '/etc/hostname' leads outside",
+    ),
     "array_too_large.iv": (
         "line 2:1",
         "Separator[0]",

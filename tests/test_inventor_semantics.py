@@ -435,7 +435,7 @@ class TestFileInclude:
             load("include/escape.iv")
         message = str(info.value)
         where = "escape.iv:line 4:5: Separator[0]/File[0]: "
-        assert where + "File names '../kits.iv', outside" in message
+        assert where + "File names '../kits.iv' leads outside" in message
         assert "allow_outside=True" in message
 
     def test_outside_allowed_on_request(self):

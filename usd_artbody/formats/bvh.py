@@ -61,6 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats.opener import read_input
 from usd_artbody.kinematics.rotations import euler_to_quat, quat_mul, quat_rotate
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
@@ -525,10 +526,7 @@ def _motion(
 def load_bvh(path: str | os.PathLike[str]) -> BvhFile:
     """Read a BVH file (see the module docstring for conventions and errors)."""
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise InputError(f"cannot read it ({e.strerror})", str(p)) from None
+    data = read_input(p)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:

@@ -57,6 +57,8 @@ from pxr import Tf
 
 from usd_artbody.errors import InputError
 from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.opener import read_input
+from usd_artbody.formats.resolver import AssetFolder, OutsideFolder
 from usd_artbody.model.faceset import FaceSet
 
 _GLB_MAGIC = b"glTF"
@@ -200,13 +202,15 @@ class GltfSkin:
 # -- public API ---------------------------------------------------------------------------------
 
 
-def load_gltf_meshes(path: str | os.PathLike[str]) -> list[FaceSet]:
+def load_gltf_meshes(path: str | os.PathLike[str], allow_outside: bool = False) -> list[FaceSet]:
     """Read every mesh primitive of a glTF/GLB file's default scene as a FaceSet.
 
     Parameters
     ----------
     path
         A ``.gltf`` (JSON) or ``.glb`` (binary container) file.
+    allow_outside
+        Let buffer URIs lead outside the file's folder (:mod:`usd_artbody.formats.resolver`).
 
     Returns
     -------
@@ -224,11 +228,13 @@ def load_gltf_meshes(path: str | os.PathLike[str]) -> list[FaceSet]:
     GltfWarning
         For primitives skipped (points, lines, no POSITION).
     """
-    doc = _Document.open(path)
+    doc = _Document.open(path, allow_outside)
     return [record.faceset for record in _read_scene_primitives(doc)]
 
 
-def load_gltf_skin(path: str | os.PathLike[str], skin: int = 0) -> GltfSkin:
+def load_gltf_skin(
+    path: str | os.PathLike[str], skin: int = 0, allow_outside: bool = False
+) -> GltfSkin:
     """Read one skin of a glTF/GLB file: joints, rest and bind matrices, skinned meshes.
 
     Parameters
@@ -237,6 +243,8 @@ def load_gltf_skin(path: str | os.PathLike[str], skin: int = 0) -> GltfSkin:
         A ``.gltf`` or ``.glb`` file.
     skin
         Index into the file's ``skins``.
+    allow_outside
+        Let buffer URIs lead outside the file's folder.
 
     Returns
     -------
@@ -247,7 +255,7 @@ def load_gltf_skin(path: str | os.PathLike[str], skin: int = 0) -> GltfSkin:
     GltfError
         If the file is malformed, has no such skin, or its joints do not form a tree.
     """
-    doc = _Document.open(path)
+    doc = _Document.open(path, allow_outside)
     skins = doc.array("skins")
     if not isinstance(skin, int) or not 0 <= skin < len(skins):
         raise doc.error(f"no skin {skin} (the file has {len(skins)})", "skins")
@@ -394,9 +402,15 @@ class _Graph:
 class _Document:
     """The parsed JSON of one glTF file, with lazily loaded buffers."""
 
-    def __init__(self, source: str, gltf: dict[str, Any], bin_chunk: bytes | None) -> None:
+    def __init__(
+        self,
+        source: str,
+        gltf: dict[str, Any],
+        bin_chunk: bytes | None,
+        allow_outside: bool = False,
+    ) -> None:
         self.source = source
-        self.folder = Path(source).resolve().parent
+        self.assets = AssetFolder.of(source, allow_outside)
         self.gltf = gltf
         self.bin_chunk = bin_chunk
         self._buffers: dict[int, bytes] = {}
@@ -405,14 +419,9 @@ class _Document:
     # construction
 
     @classmethod
-    def open(cls, path: str | os.PathLike[str]) -> _Document:
+    def open(cls, path: str | os.PathLike[str], allow_outside: bool = False) -> _Document:
         source = os.fspath(path)
-        try:
-            with open(source, "rb") as f:
-                data = f.read()
-        except (OSError, ValueError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) else str(exc)
-            raise GltfError(f"cannot open: {reason}", source) from exc
+        data = read_input(source, GltfError)
         if data[:4] == _GLB_MAGIC:
             text, bin_chunk, json_offset = _split_glb(data, source)
         else:
@@ -420,7 +429,7 @@ class _Document:
                 raise GltfError("empty file", source)
             text, bin_chunk, json_offset = data, None, None
         gltf = _parse_json(text, source, json_offset)
-        doc = cls(source, gltf, bin_chunk)
+        doc = cls(source, gltf, bin_chunk, allow_outside)
         doc._check_asset()
         return doc
 
@@ -564,15 +573,19 @@ class _Document:
         if parts.scheme or parts.netloc:
             raise self.error(f"URI {uri!r} is not a relative file path", where)
         relative = urllib.parse.unquote(parts.path)
-        if Path(relative).is_absolute() or relative.startswith(("/", "\\")):
+        if not self.assets.allow_outside and (
+            Path(relative).is_absolute() or relative.startswith(("/", "\\"))
+        ):
             raise self.error(f"URI {uri!r} is an absolute path", where)
-        target = (self.folder / relative).resolve()
-        if not target.is_relative_to(self.folder):
-            raise self.error(f"URI {uri!r} leads outside the file's folder", where)
+        anchor = Path(self.source).parent
         try:
-            return target.read_bytes()
-        except OSError as exc:
-            raise self.error(f"cannot read {uri!r}: {exc.strerror}", where) from exc
+            target = self.assets.resolve(relative, anchor, f"URI {uri!r}")
+        except OutsideFolder as exc:
+            raise self.error(str(exc), where) from None
+        try:
+            return read_input(target, InputError, f"URI {uri!r}")
+        except InputError as exc:
+            raise self.error(exc.message, where) from None
 
     def _view(self, index: int) -> tuple[bytes, int, int, int | None]:
         """(buffer data, byteOffset, byteLength, byteStride) of a bufferView, checked."""

@@ -100,6 +100,8 @@ from usd_artbody.formats._inventor_tree import (
     field_segment,
 )
 from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.opener import read_input
+from usd_artbody.formats.resolver import AssetFolder, OutsideFolder
 from usd_artbody.model.faceset import FaceSet, fan_triangles
 
 __all__ = [
@@ -149,12 +151,7 @@ def _is_file(path: str | os.PathLike[str]) -> bool:
 def _read_input(path_or_file: str | os.PathLike[str] | IO[bytes]) -> tuple[bytes, str]:
     if isinstance(path_or_file, (str, os.PathLike)):
         source = os.fspath(path_or_file)
-        try:
-            with open(source, "rb") as f:
-                return f.read(), source
-        except (OSError, ValueError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) else str(exc)
-            raise InventorError(f"cannot open: {reason}", source) from exc
+        return read_input(source, InventorError), source
     data = path_or_file.read()
     source = str(getattr(path_or_file, "name", "<stream>"))
     if isinstance(data, str):
@@ -312,8 +309,8 @@ def _load(
     data, source = _read_input(path_or_file)
     with deep_recursion(), np.errstate(all="ignore"):
         scene = _parse_bytes(data, source)
-        root_dir = Path(source).resolve().parent if _is_file(source) else Path.cwd().resolve()
-        traversal = _Traversal(root_dir, allow_outside, max_points, visit)
+        anchor = source if _is_file(source) else Path.cwd() / "<stream>"
+        traversal = _Traversal(AssetFolder.of(anchor, allow_outside), max_points, visit)
         facesets = traversal.run(scene)
     return facesets, traversal.messages(source)
 
@@ -573,14 +570,12 @@ class _Traversal:
 
     def __init__(
         self,
-        root_dir: Path,
-        allow_outside: bool,
+        assets: AssetFolder,
         max_points: int,
         visit: NodeVisitor | None = None,
     ) -> None:
-        self.root_dir = root_dir
+        self.assets = assets
         self.visit = visit
-        self.allow_outside = allow_outside
         self.max_points = max_points
         self.facesets: list[FaceSet] = []
         self.type_counts: dict[str, int] = {}
@@ -849,21 +844,16 @@ class _Traversal:
             raise self._error(node, path, f"{node.type} name {name!r} holds a NUL character")
         base = Path(node.source).parent if _is_file(node.source) else Path.cwd()
         try:
-            target = (base / name).resolve()
+            target = self.assets.resolve(name, base, f"{node.type} names {name!r}")
+        except OutsideFolder as exc:
+            raise self._error(node, path, str(exc)) from None
         except (OSError, RuntimeError) as exc:
             raise self._error(node, path, f"{node.type} names {name!r}: {exc}") from None
-        if not self.allow_outside and not target.is_relative_to(self.root_dir):
-            raise self._error(
-                node,
-                path,
-                f"{node.type} names {name!r}, outside {self.root_dir} "
-                "(pass allow_outside=True to follow it)",
-            )
         if target in self.open_files:
             raise self._error(node, path, f"{node.type} {name!r} includes itself")
         scene = self.file_scenes.get(target)
         if scene is None:
-            if not _is_file(target):
+            if not target.exists():
                 raise self._error(node, path, f"{node.type} names {name!r}: no such file")
             scene = read_inventor_scene(target)
             self._check_expansion(scene)

@@ -65,6 +65,7 @@ import numpy as np
 
 from usd_artbody.errors import InputError
 from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.opener import read_input
 from usd_artbody.model.faceset import FaceSet
 
 _MTL_DEFAULT_KD = (0.8, 0.8, 0.8)
@@ -111,12 +112,7 @@ def load_mesh_file(path: str | os.PathLike[str]) -> list[FaceSet]:
 
 def _read(path: str | os.PathLike[str]) -> tuple[bytes, str]:
     source = os.fspath(path)
-    try:
-        with open(source, "rb") as f:
-            data = f.read()
-    except (OSError, ValueError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) else str(exc)
-        raise MeshFileError(f"cannot open: {reason}", source) from exc
+    data = read_input(source, MeshFileError)
     if not data.strip():
         raise MeshFileError("empty file", source)
     return data, source

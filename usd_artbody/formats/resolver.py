@@ -53,23 +53,25 @@ class AssetFolder:
         """Whether the policy lets *target* be read."""
         return self.allow_outside or self.inside(target)
 
-    def refusal(self, what: str, name: str, target: str | os.PathLike[str]) -> str:
-        """The one line that refuses *what* (``"buffer URI"``) naming *name* at *target*."""
+    def refusal(self, subject: str, target: str | os.PathLike[str], via: str = "") -> str:
+        """The one line refusing *subject* (``"buffer URI '../a.bin'"``, ``"sublayer @x@"``)
+        that leads to *target*; *via* adds where it was found (``", in a layer of ..."``)."""
         real = os.path.realpath(os.fspath(target))
         return (
-            f"{what} {name!r} leads outside {self.folder} (to {real}); "
-            "refused unless outside files are allowed (--allow-outside)"
+            f"{subject} leads outside {self.folder} (to {real}){via}; refused without "
+            "--allow-outside (allow_outside=True)"
         )
 
-    def resolve(self, name: str, anchor: str | os.PathLike[str], what: str = "asset") -> Path:
+    def resolve(self, name: str, anchor: str | os.PathLike[str], subject: str) -> Path:
         """The real path of *name* relative to the folder *anchor*, checked.
 
         Raises
         ------
         OutsideFolder
-            When the path leads outside the folder and outside files are not allowed.
+            When the path leads outside the folder and outside files are not allowed; its
+            text is :meth:`refusal` of *subject*.
         """
         target = Path(os.path.realpath(Path(anchor) / name))
         if not self.allows(target):
-            raise OutsideFolder(self.refusal(what, name, target))
+            raise OutsideFolder(self.refusal(subject, target))
         return target

@@ -44,6 +44,8 @@ from pathlib import Path
 from pxr import Ar, Sdf, Tf, Usd
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats.opener import check_regular, not_regular
+from usd_artbody.formats.resolver import AssetFolder
 
 _URI = re.compile(r"[A-Za-z][A-Za-z0-9+.-]+:")
 """A scheme (``http:``, ``file:``, ``s3:``...): resolver plugins may fetch such paths anywhere."""
@@ -101,18 +103,16 @@ def open_input_stage(
         The file does not exist or USD cannot read it.
     """
     source = os.fspath(path)
-    if not Path(source).is_file():
+    if not Path(source).exists():
         raise error("no such file", source)
+    check_regular(source, error)
     try:
         root = Sdf.Layer.FindOrOpen(source)
     except Tf.ErrorException as exc:
         raise error(f"USD cannot open it ({usd_error_text(exc)})", source) from None
     if root is None:
         raise error("USD cannot open it", source)
-    if allow_outside:
-        layers = [root]
-    else:
-        layers = check_layers(root)
+    layers = check_layers(root, allow_outside)
     try:
         stage = Usd.Stage.Open(root, load)
     except Tf.ErrorException as exc:
@@ -125,12 +125,14 @@ def open_input_stage(
     return stage
 
 
-def check_layers(root: Sdf.Layer) -> list[Sdf.Layer]:
+def check_layers(root: Sdf.Layer, allow_outside: bool = False) -> list[Sdf.Layer]:
     """Check the arcs of *root* and of every layer they bring in; return those layers.
 
-    Raises :class:`OutsideAssetError` for the first arc that leads outside *root*'s folder and
-    :class:`UsdLayerError` for a layer inside it that cannot be read. The layers are returned
-    (root first) so that a caller can hold them open while it composes the stage.
+    Raises :class:`OutsideAssetError` for the first arc that leads outside *root*'s folder
+    (unless *allow_outside*) and :class:`UsdLayerError` for a layer that cannot be read or is
+    no regular file (a FIFO, a device: refused even when outside files are allowed). The
+    layers are returned (root first) so that a caller can hold them open while it composes
+    the stage.
     """
     folder = folder_of(root)
     resolver = Ar.GetResolver()
@@ -142,7 +144,7 @@ def check_layers(root: Sdf.Layer) -> list[Sdf.Layer]:
         while queue:
             layer = queue.pop()
             for arc in layer_arcs(layer):
-                sub = _follow(layer, arc, folder, resolver, root)
+                sub = _follow(layer, arc, AssetFolder(folder, allow_outside), resolver, root)
                 if sub is not None and sub.identifier not in seen:
                     seen.add(sub.identifier)
                     layers.append(sub)
@@ -201,11 +203,16 @@ def _asset_text(value: object) -> str:
 
 
 def _follow(
-    layer: Sdf.Layer, arc: Arc, folder: Path, resolver: Ar.Resolver, root: Sdf.Layer
+    layer: Sdf.Layer, arc: Arc, assets: AssetFolder, resolver: Ar.Resolver, root: Sdf.Layer
 ) -> Sdf.Layer | None:
-    """Refuse *arc* if it leads outside *folder*; return the layer it opens (if any)."""
+    """Refuse *arc* if *assets* does not allow it; return the layer it opens (if any)."""
     where = layer_name(layer)
     via = "" if layer == root else f", in a layer of {layer_name(root)}"
+    folder = assets.folder
+    if assets.allow_outside and (
+        Sdf.VariableExpression.IsExpression(arc.asset) or _URI.match(arc.asset)
+    ):
+        return None  # composition resolves these; outside files are allowed
     if Sdf.VariableExpression.IsExpression(arc.asset):
         raise OutsideAssetError(
             f"{arc.kind} @{arc.asset}@ is a variable expression, which cannot be checked "
@@ -230,16 +237,20 @@ def _follow(
     else:
         resolved = str(resolver.Resolve(file_path))
     target = _on_disk(resolved or file_path, layer)
-    if not target.is_relative_to(folder):
+    if not assets.allows(target):
         raise OutsideAssetError(
-            f"{arc.kind} @{arc.asset}@ leads outside {folder} (to {target}){via}; "
-            "refused without --allow-outside",
+            assets.refusal(f"{arc.kind} @{arc.asset}@", target, via), where, None, _prim(arc)
+        )
+    if not arc.opens_layer or not resolved:
+        return None  # clips open when read; a missing layer is composition's to report
+    kind = not_regular(target.stat().st_mode) if target.exists() else None
+    if kind is not None:
+        raise UsdLayerError(
+            f"{arc.kind} @{arc.asset}@: cannot open: {kind}, not a regular file{via}",
             where,
             None,
             _prim(arc),
         )
-    if not arc.opens_layer or not resolved:
-        return None  # clips open when read; a missing layer is composition's to report
     try:
         sub = Sdf.Layer.FindOrOpen(anchored)
     except Tf.ErrorException as exc:
