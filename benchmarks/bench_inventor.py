@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from usd_artbody.formats.inventor import InventorWarning, load_inventor
+from usd_artbody.formats.inventor.reader import InventorWarning, load_inventor
 
 ROBOTCOP = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
 

@@ -55,8 +55,8 @@ def mutate(data: bytes, rng: random.Random) -> bytes:
 
 def readers():
     from usd_artbody.formats.bvh import load_bvh
-    from usd_artbody.formats.gltf import load_gltf_skin
-    from usd_artbody.formats.inventor import load_inventor
+    from usd_artbody.formats.gltf.reader import load_gltf_skin
+    from usd_artbody.formats.inventor.reader import load_inventor
     from usd_artbody.model.skeleton_spec import load_skeleton_file
 
     inv = sorted((DATA / "inventor").glob("*.iv"))

@@ -14,10 +14,10 @@ from tests.conftest import run_cli
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.scoring import face_truth, score
-from usd_artbody.formats.gltf import load_gltf_skin
-from usd_artbody.formats.gltf_skeleton import skeleton_spec_from_skin
-from usd_artbody.formats.inventor import load_inventor
-from usd_artbody.formats.inventor_skeleton import inventor_skeleton
+from usd_artbody.formats.gltf.reader import load_gltf_skin
+from usd_artbody.formats.gltf.skeleton import skeleton_spec_from_skin
+from usd_artbody.formats.inventor.reader import load_inventor
+from usd_artbody.formats.inventor.skeleton import inventor_skeleton
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model.faceset import FaceSet
 from usd_artbody.model.skeleton_spec import build_body, load_skeleton_file

@@ -85,7 +85,7 @@ def test_legodog_example(tmp_path: Path, capsys) -> None:
             assert "ArtJointAPI" in joint.GetAppliedSchemas()
             name = prim.GetAttribute("artbody:sourceFaceset").Get()
             bound.setdefault(name, set()).add(joint.GetName())
-    from usd_artbody.formats.inventor import load_inventor
+    from usd_artbody.formats.inventor.reader import load_inventor
 
     facesets = load_inventor(model)
     assert set(bound) == {f.name for f in facesets}

@@ -14,14 +14,14 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats.gltf import (
+from usd_artbody.formats.gltf.reader import (
     GltfError,
     GltfWarning,
     load_gltf_meshes,
     load_gltf_skin,
     node_local_matrix,
 )
-from usd_artbody.formats.meshes import load_mesh_file
+from usd_artbody.formats.table import load_geometry
 
 GLTF = Path(__file__).resolve().parent / "data" / "gltf"
 ERRORS = Path(__file__).resolve().parent / "data" / "meshes" / "errors"
@@ -162,8 +162,8 @@ def test_cesium_against_trimesh(cesium):
     np.testing.assert_array_equal(mesh.faceset.triangulated(), ref.faces)
 
 
-def test_cesium_through_load_mesh_file(cesium):
-    (fs,) = load_mesh_file(CESIUM)
+def test_cesium_through_load_geometry(cesium):
+    (fs,) = load_geometry(CESIUM)
     # skinned: the node's transform is not applied, points stay in bind space
     np.testing.assert_array_equal(fs.points, cesium.meshes[0].faceset.points)
     assert fs.color == (1.0, 1.0, 1.0)
@@ -347,7 +347,7 @@ def test_interleaved_colours_transforms_and_instancing(tmp_path: Path):
         materials=[{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1, 1, 1]}}],
     )
     with pytest.warns(GltfWarning, match="skipped 2 primitive"):
-        facesets = load_mesh_file(path)
+        facesets = load_geometry(path)
     assert [fs.name for fs in facesets] == ["quad", "quad_1", "quad_2", "quad_3"]
     assert [fs.node_path for fs in facesets] == [
         "node[1]/mesh[0]/primitive[0]",
@@ -394,7 +394,7 @@ def test_glb_container_and_sparse_accessor(tmp_path: Path):
             {"name": "z", "primitives": [{"attributes": {"POSITION": zeros}, "indices": indices}]},
         ],
     )
-    s, z = load_mesh_file(path)
+    s, z = load_geometry(path)
     np.testing.assert_array_equal(s.points, [[0, 0, 0], [5, 0, 0], [0, 1, 0], [5, 5, 0]])
     np.testing.assert_array_equal(z.points, [[0, 0, 0], [5, 0, 0], [0, 0, 0], [5, 5, 0]])
     np.testing.assert_array_equal(s.triangulated(), [[0, 1, 2], [2, 1, 3]])
@@ -508,7 +508,7 @@ def _broken(tmp_path: Path, change) -> Path:
 def test_bad_documents(tmp_path: Path, change, node, fragment):
     path = _broken(tmp_path, change)
     with pytest.raises(GltfError, match=fragment) as info:
-        load_mesh_file(path)
+        load_geometry(path)
     assert isinstance(info.value, InputError) and info.value.path == str(path)
     if node:
         assert info.value.node == node
@@ -527,7 +527,7 @@ def test_index_out_of_range(tmp_path: Path):
 
     path = _broken(tmp_path, change)
     with pytest.raises(GltfError, match="index 9 is out of range") as info:
-        load_mesh_file(path)
+        load_geometry(path)
     assert info.value.node == "accessor[3]"
 
 
@@ -543,7 +543,7 @@ def test_index_out_of_range(tmp_path: Path):
 def test_bad_files(name: str, location: str | None, fragment: str):
     path = ERRORS / name
     with pytest.raises(GltfError, match=fragment) as info:
-        load_mesh_file(path)
+        load_geometry(path)
     assert info.value.location == location and info.value.path == str(path)
 
 
@@ -551,6 +551,6 @@ def test_empty_and_garbage_gltf(tmp_path: Path):
     (tmp_path / "empty.gltf").write_bytes(b"")
     (tmp_path / "junk.glb").write_bytes(bytes(range(200)))
     with pytest.raises(GltfError, match="empty"):
-        load_mesh_file(tmp_path / "empty.gltf")
+        load_geometry(tmp_path / "empty.gltf")
     with pytest.raises(GltfError):
-        load_mesh_file(tmp_path / "junk.glb")
+        load_geometry(tmp_path / "junk.glb")

@@ -10,8 +10,8 @@ import pytest
 from pxr import Usd, UsdGeom, UsdShade
 
 from tests.conftest import run_cli
-from usd_artbody.formats.geometry import load_geometry
-from usd_artbody.formats.meshes import MeshWarning
+from usd_artbody.formats.mesh_file import MeshWarning
+from usd_artbody.formats.table import load_geometry
 from usd_artbody.stage.validation import validate
 
 MODELS = Path("/usr/share/inventor/data/models")

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from usd_artbody.errors import ArtBodyError, InputError
-from usd_artbody.formats.inventor import MAX_DEPTH, InventorError, load_inventor
+from usd_artbody.formats.inventor.reader import MAX_DEPTH, InventorError, load_inventor
 
 ERRORS = Path(__file__).resolve().parent / "data" / "inventor" / "errors"
 

@@ -19,7 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.fuzzing import measure, memory_bound
-from usd_artbody.formats.inventor import InventorError, load_inventor
+from usd_artbody.formats.inventor.reader import InventorError, load_inventor
 from usd_artbody.model.faceset import FaceSet
 
 MODELS = Path("/usr/share/inventor/data/models")

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from usd_artbody.formats.inventor import (
+from usd_artbody.formats.inventor.reader import (
     InventorError,
     InventorWarning,
     load_inventor,

@@ -20,8 +20,8 @@ import pytest
 from pxr import Usd
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats.inventor import InventorNode, load_inventor, traverse_inventor
-from usd_artbody.formats.inventor_skeleton import InventorSkeleton, inventor_skeleton
+from usd_artbody.formats.inventor.reader import InventorNode, load_inventor, traverse_inventor
+from usd_artbody.formats.inventor.skeleton import InventorSkeleton, inventor_skeleton
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model.skeleton_spec import build_body
 

@@ -11,7 +11,7 @@ from pxr import Usd, UsdGeom
 
 from tests.conftest import run_cli, write_mannequin
 from usd_artbody.commands import Editor
-from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.formats.table import load_geometry
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import has_api
 

@@ -12,14 +12,11 @@ import pytest
 import trimesh
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats.meshes import (
-    MeshFileError,
-    MeshWarning,
-    face_corners,
-    load_mesh_file,
-    mesh_loaders,
-    unique_names,
-)
+from usd_artbody.formats.mesh_file import MeshFileError, MeshWarning
+from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.obj import load_obj
+from usd_artbody.formats.table import FormatError, load_geometry
+from usd_artbody.model.faceset import face_corners
 
 DATA = Path(__file__).resolve().parent / "data" / "meshes"
 
@@ -69,7 +66,7 @@ def _reference_obj(path: Path) -> tuple[np.ndarray, dict[tuple, list[list[int]]]
 def test_obj_groups_keep_file_face_order_and_polygons():
     path = DATA / "groups.obj"
     with pytest.warns(MeshWarning, match="'l'"):
-        facesets = load_mesh_file(path)
+        facesets = load_geometry(path)
     vertices, reference = _reference_obj(path)
     assert [fs.name for fs in facesets] == ["torso", "arm", "head", "torso_1"]
     assert [fs.node_path for fs in facesets] == [
@@ -109,7 +106,7 @@ def test_obj_groups_keep_file_face_order_and_polygons():
 
 def test_obj_materials_and_normals():
     with pytest.warns(MeshWarning):
-        torso, arm, head, head_torso = load_mesh_file(DATA / "groups.obj")
+        torso, arm, head, head_torso = load_geometry(DATA / "groups.obj")
     # torso faces: red, red, blue, red (usemtl carries over into the reopened group)
     assert torso.color == (1.0, 0.0, 0.0)
     assert torso.colors_interpolation == "uniform"
@@ -124,7 +121,7 @@ def test_obj_materials_and_normals():
 
 def test_obj_without_groups_and_against_trimesh():
     path = DATA / "plain.obj"
-    (fs,) = load_mesh_file(path)
+    (fs,) = load_geometry(path)
     assert fs.name == "plain" and fs.node_path == "g default" and fs.color is None
     assert _faces(fs) == [[0, 1, 2, 3], [0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]]
     (ref,) = _trimesh(path)
@@ -135,12 +132,12 @@ def test_obj_without_groups_and_against_trimesh():
 def test_obj_total_triangles_match_trimesh():
     path = DATA / "groups.obj"
     with pytest.warns(MeshWarning):
-        facesets = load_mesh_file(path)
+        facesets = load_geometry(path)
     assert sum(fs.triangle_count() for fs in facesets) == sum(len(m.faces) for m in _trimesh(path))
 
 
 def test_obj_vertex_colors():
-    (fs,) = load_mesh_file(DATA / "vcolor.obj")
+    (fs,) = load_geometry(DATA / "vcolor.obj")
     # the unused 4th vertex is left out; the used ones stay in file order
     np.testing.assert_array_equal(fs.points, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     assert _faces(fs) == [[2, 0, 1]]
@@ -152,7 +149,7 @@ def test_obj_missing_mtllib_warns(tmp_path: Path):
     path = tmp_path / "m.obj"
     path.write_text("mtllib nowhere.mtl\nusemtl x\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     with pytest.warns(MeshWarning) as record:
-        (fs,) = load_mesh_file(path)
+        (fs,) = load_geometry(path)
     messages = [str(w.message) for w in record]
     assert any("nowhere.mtl" in m for m in messages)
     assert any("'x' not defined" in m for m in messages)
@@ -162,12 +159,17 @@ def test_obj_missing_mtllib_warns(tmp_path: Path):
 def test_extension_is_case_insensitive(tmp_path: Path):
     path = tmp_path / "PLAIN.OBJ"
     shutil.copy(DATA / "plain.obj", path)
-    (fs,) = load_mesh_file(path)
+    (fs,) = load_geometry(path)
     assert fs.name == "PLAIN" and fs.face_count == 5
 
 
-def test_loader_table():
-    assert sorted(mesh_loaders) == ["glb", "gltf", "obj", "off", "ply", "stl"]
+def test_unknown_extension_names_the_file_and_the_accepted_formats():
+    path = DATA / "errors" / "unknown.xyz"
+    with pytest.raises(FormatError) as info:
+        load_geometry(path)
+    assert info.value.path == str(path)
+    assert "unknown geometry format .xyz" in info.value.message
+    assert "Wavefront OBJ (.obj)" in info.value.message
 
 
 # -- STL ----------------------------------------------------------------------------------------
@@ -182,7 +184,7 @@ THREE_STL = [
 @pytest.mark.parametrize("name", ["three.stl", "solid_header.stl"])
 def test_binary_stl(name: str):
     path = DATA / name
-    (fs,) = load_mesh_file(path)
+    (fs,) = load_geometry(path)
     np.testing.assert_array_equal(fs.points, np.reshape(THREE_STL, (-1, 3)))
     np.testing.assert_array_equal(fs.face_vertex_indices, np.arange(9))
     assert fs.name == Path(name).stem
@@ -193,7 +195,7 @@ def test_binary_stl(name: str):
 
 
 def test_ascii_stl_solids():
-    base, roof = load_mesh_file(DATA / "two_solids.stl")
+    base, roof = load_geometry(DATA / "two_solids.stl")
     assert (base.name, base.node_path, roof.name, roof.node_path) == (
         "base",
         "solid[0]",
@@ -215,7 +217,7 @@ def test_ascii_stl_solids():
 
 def test_ascii_ply_mixed_polygons_keep_order():
     path = DATA / "mixed.ply"
-    (fs,) = load_mesh_file(path)
+    (fs,) = load_geometry(path)
     assert _faces(fs) == [[0, 1, 2, 3], [0, 1, 4], [0, 5, 1, 2, 3], [3, 2, 4]]
     assert fs.node_path == "element face"
     assert fs.colors_interpolation == "vertex"
@@ -227,7 +229,7 @@ def test_ascii_ply_mixed_polygons_keep_order():
 
 
 def test_binary_big_endian_ply_with_face_colors():
-    (fs,) = load_mesh_file(DATA / "pyramid_be.ply")
+    (fs,) = load_geometry(DATA / "pyramid_be.ply")
     np.testing.assert_array_equal(
         fs.points, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 0.5, 1]]
     )
@@ -238,7 +240,7 @@ def test_binary_big_endian_ply_with_face_colors():
 
 def test_binary_little_endian_ply_against_trimesh():
     path = DATA / "tetra_le.ply"
-    (fs,) = load_mesh_file(path)
+    (fs,) = load_geometry(path)
     assert _faces(fs) == [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]
     assert fs.normals_interpolation == "vertex"
     np.testing.assert_array_equal(fs.normals, [[0, 0, -1], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
@@ -252,7 +254,7 @@ def test_binary_little_endian_ply_against_trimesh():
 
 def test_off_quads_with_face_colors():
     path = DATA / "cube.off"
-    (fs,) = load_mesh_file(path)
+    (fs,) = load_geometry(path)
     np.testing.assert_array_equal(fs.face_vertex_counts, [4] * 6)
     assert _faces(fs)[0] == [0, 3, 2, 1] and _faces(fs)[5] == [1, 2, 6, 5]
     np.testing.assert_allclose(fs.colors[:2], [[1, 0, 0], [0, 1, 0]])
@@ -267,7 +269,7 @@ def test_off_quads_with_face_colors():
 
 
 def test_coff_vertex_colors():
-    (fs,) = load_mesh_file(DATA / "tetra.off")
+    (fs,) = load_geometry(DATA / "tetra.off")
     np.testing.assert_array_equal(fs.colors, [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]])
     assert fs.colors_interpolation == "vertex" and fs.color == (1.0, 0.0, 0.0)
 
@@ -294,13 +296,12 @@ def test_coff_vertex_colors():
         ("garbage.off", "line 1", "not an OFF file"),
         ("truncated.off", "line 5", "truncated"),
         ("index_out_of_range.off", "line 6", "out of range"),
-        ("unknown.xyz", None, "unknown mesh file extension"),
     ],
 )
 def test_bad_input_raises_input_error(name: str, location: str | None, fragment: str):
     path = DATA / "errors" / name
     with pytest.raises(MeshFileError) as info:
-        load_mesh_file(path)
+        load_geometry(path)
     err = info.value
     assert isinstance(err, InputError)
     assert err.path == str(path)
@@ -311,13 +312,15 @@ def test_bad_input_raises_input_error(name: str, location: str | None, fragment:
 
 def test_ply_errors_name_the_element():
     with pytest.raises(MeshFileError) as info:
-        load_mesh_file(DATA / "errors" / "index_out_of_range.ply")
+        load_geometry(DATA / "errors" / "index_out_of_range.ply")
     assert info.value.node == "element face" and "row 0" in info.value.message
 
 
 def test_missing_file():
-    with pytest.raises(MeshFileError, match="cannot open"):
-        load_mesh_file(DATA / "nowhere.obj")
+    with pytest.raises(MeshFileError, match="cannot open: No such file"):
+        load_obj(DATA / "nowhere.obj")
+    with pytest.raises(InputError, match=r"nowhere\.obj: no such file"):
+        load_geometry(DATA / "nowhere.obj")
 
 
 def test_random_bytes_never_escape_as_raw_errors(tmp_path: Path):
@@ -330,7 +333,7 @@ def test_random_bytes_never_escape_as_raw_errors(tmp_path: Path):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", MeshWarning)
                 with pytest.raises(InputError):
-                    load_mesh_file(path)
+                    load_geometry(path)
 
 
 def test_binary_stl_with_nan_is_refused(tmp_path: Path):
@@ -338,7 +341,7 @@ def test_binary_stl_with_nan_is_refused(tmp_path: Path):
     coords = [0.0] * 3 + [0, 0, 0, 1, 0, 0, float("nan"), 1, 0]
     path.write_bytes(b" " * 80 + struct.pack("<I", 1) + struct.pack("<12f", *coords) + b"\0\0")
     with pytest.raises(MeshFileError, match="not finite"):
-        load_mesh_file(path)
+        load_geometry(path)
 
 
 # -- helpers ------------------------------------------------------------------------------------

@@ -143,7 +143,7 @@ def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
 @_FUZZ
 @given(data=st.data())
 def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
-    from usd_artbody.formats.gltf import load_gltf_skin
+    from usd_artbody.formats.gltf.reader import load_gltf_skin
 
     src = (DATA / "gltf" / "SimpleSkin.gltf").read_bytes()
     path = tmp_path / "m.gltf"

@@ -10,7 +10,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.errors import InputError
 from usd_artbody.formats.tessellate import USD
-from usd_artbody.formats.usd_meshes import (
+from usd_artbody.formats.usd.meshes import (
     UsdMeshError,
     UsdMeshWarning,
     load_usd_meshes,

@@ -20,10 +20,10 @@ from pxr import Sdf, Usd
 
 from tests.conftest import run_cli
 from usd_artbody.errors import InputError
-from usd_artbody.formats.geometry import load_geometry
 from usd_artbody.formats.skeleton_sources import skeleton_spec_of
-from usd_artbody.formats.usd_assets import OutsideAssetError, UsdLayerError, open_input_stage
-from usd_artbody.formats.usd_meshes import load_usd_meshes
+from usd_artbody.formats.table import load_geometry
+from usd_artbody.formats.usd.assets import OutsideAssetError, UsdLayerError, open_input_stage
+from usd_artbody.formats.usd.meshes import load_usd_meshes
 from usd_artbody.stage.authoring import open_stage
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -276,7 +276,7 @@ def test_search_paths_resolving_outside_are_refused(tmp_path: Path):
     main.write_text('#usda 1.0\ndef "A" (references = @model.usda@</Secret>) {}\n')
     code = (
         "import sys\n"
-        "from usd_artbody.formats.usd_assets import OutsideAssetError, open_input_stage\n"
+        "from usd_artbody.formats.usd.assets import OutsideAssetError, open_input_stage\n"
         "try:\n    open_input_stage(sys.argv[1])\nexcept OutsideAssetError as e:\n    print(e)\n"
     )
     env = {**os.environ, "PXR_AR_DEFAULT_SEARCH_PATH": str(tmp_path / "lib")}

@@ -80,7 +80,7 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
     rows = json.loads(run_cli("fk", out, "--json", "--time", "1").out)
     assert len(rows) == 3
     bound = tmp_path / "bound.usda"
-    from usd_artbody.formats.usd_meshes import UsdMeshWarning
+    from usd_artbody.formats.usd.meshes import UsdMeshWarning
 
     with pytest.warns(UsdMeshWarning, match=r"skipped 1 BasisCurves prim\(s\), first /Root/Curves"):
         r = run_cli("bind", src, "--skeleton", src, "-o", bound)
@@ -257,7 +257,7 @@ def test_bake_skinning_reproduces_kept_primitives(bound_cubeman: Path, tmp_path:
     """Implicit prims kept under joints are tessellated into skinned Meshes: Pixar's bake of
     the export has the Xform form's world boxes of those prims (BBoxCache) and their
     tessellated world points, at rest and posed."""
-    from usd_artbody.formats.usd_meshes import read_prim_facesets
+    from usd_artbody.formats.usd.meshes import read_prim_facesets
 
     xform = Usd.Stage.Open(str(bound_cubeman))
     cubes = [p for p in xform.Traverse() if p.IsA(UsdGeom.Cube)]

@@ -16,7 +16,7 @@ from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.scoring import face_truth, score
 from usd_artbody.commands import Editor
-from usd_artbody.formats.gltf import load_gltf_skin
+from usd_artbody.formats.gltf.reader import load_gltf_skin
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.stage.authoring import save_layer
 

@@ -24,7 +24,7 @@ from usd_artbody.binding.stage_writer import write_binding
 from usd_artbody.commands.geometry_commands import GEOM
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.formats.table import load_geometry
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import atomic_output

@@ -8,7 +8,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError, StageError
-from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.formats.table import load_geometry
 from usd_artbody.kinematics.rotations import up_axis_turn
 from usd_artbody.model.body import Body
 from usd_artbody.model.faceset import FaceSet
@@ -129,7 +129,7 @@ def _into_stage_units(
 def _usd_units(geometry: str) -> tuple[str | None, float | None]:
     """The up axis and metersPerUnit a USD geometry file states in its root layer (None for
     what it does not state, and for other formats, which carry no units)."""
-    from usd_artbody.formats.geometry import USD
+    from usd_artbody.formats.table import USD_EXTENSIONS as USD
 
     if Path(geometry).suffix.lower() not in USD:
         return None, None

@@ -63,6 +63,7 @@ import numpy as np
 from usd_artbody.errors import InputError
 from usd_artbody.formats.opener import read_input
 from usd_artbody.kinematics.rotations import euler_to_quat, quat_mul, quat_rotate
+from usd_artbody.model.skeleton_spec import SkeletonSpec
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -614,3 +615,15 @@ __all__ = [
     "parse_bvh",
     "write_bvh",
 ]
+
+
+def read_skeleton(path: str | os.PathLike[str], *, allow_outside: bool = False) -> SkeletonSpec:
+    """The table's skeleton reader: the hierarchy of a BVH file, the body named after it."""
+    from usd_artbody.animation.bvh_motion import body_name_for, bvh_skeleton_spec
+
+    return bvh_skeleton_spec(load_bvh(path), body_name_for(path))
+
+
+def read_motion(path: str | os.PathLike[str], *, allow_outside: bool = False) -> BvhFile:
+    """The table's motion reader: :func:`load_bvh` (hierarchy and frames)."""
+    return load_bvh(path)

@@ -1,13 +1,9 @@
 """Where a skeleton can come from, for ``artbody bind --skeleton`` and ``artbody new --from``:
-
-- a template name (``human20``, ``quadruped``);
-- an ``artbody-skeleton`` JSON file;
-- a USD stage holding a body (its joints are copied), or a UsdSkel Skeleton;
-- an Inventor model whose hierarchy is a skeleton (the SGI robots: every ``X motion``
-  Separator a joint) — :mod:`usd_artbody.formats.inventor_skeleton`;
-- a glTF/GLB skin — :mod:`usd_artbody.formats.gltf`;
-- a BVH file — :mod:`usd_artbody.animation.bvh_motion`: :func:`body_on_stage` builds the body
-  *with* the file's motion (one key per frame), :func:`skeleton_spec_of` gives the skeleton.
+a template name (``human20``, ``quadruped``) or a file of any format the table
+(:mod:`usd_artbody.formats.table`) lists as giving a skeleton: an ``artbody-skeleton`` JSON
+file, a USD stage holding a body (its joints are copied) or a UsdSkel Skeleton, an Inventor
+model whose hierarchy is a skeleton, a glTF/GLB skin, a BVH file (:func:`body_on_stage` builds
+the body *with* the file's motion, one key per frame).
 """
 
 from __future__ import annotations
@@ -17,53 +13,28 @@ from pathlib import Path
 from pxr import Sdf, Usd
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats import table
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec, build_body, load_skeleton_file
+from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec, build_body
 from usd_artbody.model.skeleton_spec import load_template as _template
 
-USD_EXT = (".usd", ".usda", ".usdc", ".usdz")
+USD_EXT = table.USD_EXTENSIONS
 
 
 def skeleton_spec_of(ref: str, allow_outside: bool = False) -> SkeletonSpec | None:
     """The SkeletonSpec a reference names, or None when it is a body stage.
 
-    *allow_outside* lets a USD source's arcs and an Inventor source's ``File`` nodes reach
-    outside the file's folder (refused by default).
+    *ref* is a template name or a file of any format that gives a skeleton
+    (:func:`usd_artbody.formats.table.load_skeleton`). *allow_outside* lets the file name
+    assets outside its folder (refused by default).
     """
     if ref in TEMPLATES:
         return _template(ref)
-    p = Path(ref)
-    ext = p.suffix.lower()
-    if not p.is_file():
+    if not Path(ref).exists():
         raise InputError(
             f"no such skeleton (not a file, nor a template: {', '.join(TEMPLATES)})", ref
         )
-    if ext == ".json":
-        return load_skeleton_file(p)
-    if ext in USD_EXT:
-        from usd_artbody.model.schema import BODY_ROOT_API
-        from usd_artbody.stage.authoring import has_api, open_stage
-
-        stage = open_stage(p, allow_outside=allow_outside)
-        if any(has_api(prim, BODY_ROOT_API) for prim in stage.Traverse()):
-            return None
-        from usd_artbody.stage.usdskel import usdskel_skeleton_spec
-
-        return usdskel_skeleton_spec(stage)
-    if ext in (".iv", ".wrl"):
-        from usd_artbody.formats.inventor_skeleton import inventor_skeleton
-
-        return inventor_skeleton(p, allow_outside=allow_outside).spec
-    if ext in (".gltf", ".glb"):
-        from usd_artbody.formats.gltf_skeleton import gltf_skeleton_spec
-
-        return gltf_skeleton_spec(p)
-    if ext == ".bvh":
-        from usd_artbody.animation.bvh_motion import body_name_for, bvh_skeleton_spec
-        from usd_artbody.formats.bvh import load_bvh
-
-        return bvh_skeleton_spec(load_bvh(p), body_name_for(p))
-    raise InputError(f"unknown skeleton format {ext!r}", ref)
+    return table.load_skeleton(ref, allow_outside=allow_outside)
 
 
 def body_on_stage(

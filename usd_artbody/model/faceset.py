@@ -237,3 +237,27 @@ def fan_triangles(counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
     k = np.arange(int(per_face.sum())) - np.repeat(np.cumsum(per_face) - per_face, per_face)
     corners = np.stack([first, first + k + 1, first + k + 2], axis=1)
     return indices[corners]
+
+
+def face_corners(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """Positions of the corners of some faces in a flat face-vertex array.
+
+    Parameters
+    ----------
+    starts
+        (k,) position of each chosen face's first corner (the cumulative sum of the counts
+        before it).
+    counts
+        (k,) vertex count of each chosen face.
+
+    Returns
+    -------
+    numpy.ndarray
+        (sum of counts,) int64 positions, face after face, e.g. to gather
+        ``face_vertex_indices`` or face-varying primvars of a subset of faces.
+    """
+    counts = counts.astype(np.int64)
+    total = int(counts.sum())
+    return np.repeat(starts.astype(np.int64) - (np.cumsum(counts) - counts), counts) + np.arange(
+        total
+    )

@@ -204,8 +204,8 @@ def open_stage(path: str | os.PathLike[str], *, allow_outside: bool = False) -> 
     """Open a stage for editing, with a clear error naming the file when it cannot be read.
 
     Its sublayers, references, payloads and clips must stay inside its folder unless
-    *allow_outside* (see :mod:`usd_artbody.formats.usd_assets`).
+    *allow_outside* (see :mod:`usd_artbody.formats.usd.assets`).
     """
-    from usd_artbody.formats.usd_assets import open_input_stage
+    from usd_artbody.formats.usd.assets import open_input_stage
 
     return open_input_stage(path, allow_outside=allow_outside)

@@ -201,7 +201,7 @@ def read_facesets(stage: Usd.Stage, parent: Sdf.Path) -> list[tuple[Sdf.Path, Fa
     each with the path of its prim, in prim order.
 
     Every Mesh and implicit Cube/Sphere/Cylinder/Cone prim below *parent* (active, defined)
-    is one FaceSet in world space (:func:`~usd_artbody.formats.usd_meshes.read_prim_facesets`:
+    is one FaceSet in world space (:func:`~usd_artbody.formats.usd.meshes.read_prim_facesets`:
     its GeomSubsets do not split it), with its colour, normals and orientation. Its provenance
     is the prim's ArtSkinAPI one when it has it: the faceset's name, source file and node are
     the ``artbody:sourceFaceset``, ``sourceFile`` and ``sourceNode`` of the prim, and
@@ -211,7 +211,7 @@ def read_facesets(stage: Usd.Stage, parent: Sdf.Path) -> list[tuple[Sdf.Path, Fa
     count matches.) A prim without provenance is its own source: the stage's file, the prim's
     name and path.
     """
-    from usd_artbody.formats.usd_meshes import read_prim_facesets
+    from usd_artbody.formats.usd.meshes import read_prim_facesets
     from usd_artbody.stage.authoring import has_api
 
     root = stage.GetPrimAtPath(parent)

@@ -2,7 +2,7 @@
 skeleton drawn over. Uses matplotlib (Agg) for the drawing; we only project and shade.
 
 Meshes and implicit Cubes, Spheres, Cylinders and Cones (tessellated by
-:func:`usd_artbody.formats.usd_meshes.implicit_shape`, as the geometry readers do) are gathered
+:func:`usd_artbody.formats.usd.meshes.implicit_shape`, as the geometry readers do) are gathered
 with their world transforms at the requested time, projected orthographically for a view
 (``front``, ``side``, ``top`` or ``three-quarter``), shaded with a Lambert term from a light at
 the camera, depth-sorted (painter's algorithm) and filled; joints are dots and links lines on
@@ -20,7 +20,7 @@ import numpy as np
 from pxr import Usd, UsdGeom
 
 from usd_artbody.errors import ArtBodyError
-from usd_artbody.formats.usd_meshes import implicit_shape
+from usd_artbody.formats.usd.meshes import implicit_shape
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import atomic_output, has_api
 

@@ -30,7 +30,7 @@ from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
 from usd_artbody.binding.skinning import smooth_weights
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.formats.names import prim_names as unique_names
-from usd_artbody.formats.usd_meshes import implicit_shape
+from usd_artbody.formats.usd.meshes import implicit_shape
 from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.kinematics.rotations import rigid_matrix
 from usd_artbody.model import schema as S

@@ -23,8 +23,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats._inventor_tree import child_segment, field_segment
-from usd_artbody.formats.inventor import (
+from usd_artbody.formats.inventor._tree import child_segment, field_segment
+from usd_artbody.formats.inventor.reader import (
     _KITS,
     _SEPARATORS,
     InventorNode,

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from usd_artbody.formats._inventor_nodes import BUILTIN, FIELD_TYPES, NodeType, declared_type
-from usd_artbody.formats._inventor_tree import (
+from usd_artbody.formats.inventor._nodes import BUILTIN, FIELD_TYPES, NodeType, declared_type
+from usd_artbody.formats.inventor._tree import (
     MAX_DEPTH,
     InventorError,
     InventorNode,

@@ -46,10 +46,9 @@ from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.errors import InputError
 from usd_artbody.formats import tessellate
-from usd_artbody.formats.meshes import face_corners
 from usd_artbody.formats.names import unique_names
-from usd_artbody.formats.usd_assets import open_input_stage
-from usd_artbody.model.faceset import FaceSet
+from usd_artbody.formats.usd.assets import open_input_stage
+from usd_artbody.model.faceset import FaceSet, face_corners
 
 _IMPLICIT = ("Cube", "Sphere", "Cylinder", "Cone")
 
@@ -81,7 +80,7 @@ def load_usd_meshes(
         The GeomSubset family that splits meshes (see the module docstring for the default).
     allow_outside
         Let the file's sublayers, references, payloads and clips lead outside its folder
-        (by default they are refused: :mod:`usd_artbody.formats.usd_assets`). Not used when
+        (by default they are refused: :mod:`usd_artbody.formats.usd.assets`). Not used when
         an open stage is given.
 
     Returns

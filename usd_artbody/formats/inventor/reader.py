@@ -84,12 +84,12 @@ from typing import IO, Any
 
 import numpy as np
 
-from usd_artbody.formats import _inventor_shapes as shapes
 from usd_artbody.formats import tessellate
-from usd_artbody.formats._inventor_ascii import AsciiParser
-from usd_artbody.formats._inventor_binary import BinaryParser
-from usd_artbody.formats._inventor_nodes import SHAPE_TYPES
-from usd_artbody.formats._inventor_tree import (
+from usd_artbody.formats.inventor import _shapes as shapes
+from usd_artbody.formats.inventor._ascii import AsciiParser
+from usd_artbody.formats.inventor._binary import BinaryParser
+from usd_artbody.formats.inventor._nodes import SHAPE_TYPES
+from usd_artbody.formats.inventor._tree import (
     MAX_DEPTH,
     InventorError,
     InventorNode,

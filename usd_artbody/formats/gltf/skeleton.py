@@ -5,12 +5,11 @@ space (so skeleton and geometry line up without calibration), links estimated by
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 
-from usd_artbody.formats.gltf import GltfSkin, load_gltf_skin
-from usd_artbody.formats.names import identifier
+from usd_artbody.formats.gltf.reader import GltfSkin, load_gltf_skin
+from usd_artbody.formats.names import body_name, identifier
 from usd_artbody.model.link_estimation import estimate_tails
 from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
@@ -21,10 +20,13 @@ def skin_points(skin: GltfSkin) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 
-def gltf_skeleton_spec(path: str | os.PathLike[str], skin: int = 0) -> SkeletonSpec:
-    """Joints of a glTF skin as ball joints (the root free) at their bind positions."""
-    sk = load_gltf_skin(path, skin)
-    return skeleton_spec_from_skin(sk, Path(path).stem)
+def gltf_skeleton_spec(
+    path: str | os.PathLike[str], skin: int = 0, allow_outside: bool = False
+) -> SkeletonSpec:
+    """Joints of a glTF skin as ball joints (the root free) at their bind positions, the body
+    named after the file (its spelling kept)."""
+    sk = load_gltf_skin(path, skin, allow_outside)
+    return skeleton_spec_from_skin(sk, body_name(path))
 
 
 def skeleton_spec_from_skin(sk: GltfSkin, name: str = "Body") -> SkeletonSpec:
