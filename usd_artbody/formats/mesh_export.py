@@ -16,11 +16,13 @@ import numpy as np
 from pxr import Usd
 
 from usd_artbody.errors import ArtBodyError
+from usd_artbody.formats import table
 from usd_artbody.formats.names import prim_names
 from usd_artbody.model.faceset import fan_triangles
 from usd_artbody.stage.authoring import atomic_output
 
-MESH_FORMATS = (".glb", ".gltf", ".obj", ".ply", ".stl", ".off")
+MESH_FORMATS = table.extensions(writes="mesh")
+"""What export-mesh writes: the table's formats that write ``mesh``."""
 
 
 def export_meshes(stage: Usd.Stage, out: str | Path, time: float | None = None) -> dict:
