@@ -91,7 +91,7 @@ def test_single_mesh_formats_hold_every_triangle(posed: Path, tmp_path: Path, ex
 
 def test_bad_format_and_empty_stage(posed: Path, tmp_path: Path) -> None:
     r = run_cli("export-mesh", posed, "-o", tmp_path / "x.fbx")
-    assert r.code == 1 and "export-mesh writes .glb" in r.err, r
+    assert r.code == 1 and "export-mesh writes .obj, .stl, .ply, .off, .gltf, .glb" in r.err, r
     assert not (tmp_path / "x.fbx").exists()
     empty = tmp_path / "empty.usda"
     assert run_cli("new", empty).code == 0

@@ -17,7 +17,6 @@ whose joints are copied as they are), ``motion`` (a :class:`~usd_artbody.formats
 
 from __future__ import annotations
 
-import importlib
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,7 +24,14 @@ from pathlib import Path
 from typing import Any
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats import bvh, gltf, inventor, obj, off, ply, skeleton_json, stl, usd
 from usd_artbody.progress import report
+
+_MODULES = {
+    m.__name__.rsplit(".", 1)[1]: m
+    for m in (inventor, obj, stl, ply, off, gltf, bvh, usd, skeleton_json)
+}
+"""Each format's module (or package), by :attr:`Format.name`: it defines ``read_<role>``."""
 
 ROLES = ("geometry", "skeleton", "motion", "weights")
 """What a format can give: the roles of :attr:`Format.reads`."""
@@ -67,8 +73,7 @@ class Format:
         """The function reading *role* from a file of this format."""
         if role not in self.reads:
             raise ValueError(f"{self.label} gives no {role}")
-        module = importlib.import_module(f"usd_artbody.formats.{self.name}")
-        return getattr(module, f"read_{role}")
+        return getattr(_MODULES[self.name], f"read_{role}")
 
     def describe(self) -> str:
         """``"Open Inventor (.iv, .wrl, .vrml)"``."""
