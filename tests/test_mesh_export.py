@@ -11,7 +11,7 @@ from pxr import Usd, UsdGeom
 
 from tests.conftest import run_cli, write_mannequin
 from usd_artbody.commands import Editor
-from usd_artbody.formats.geometry import load_geometry
+from usd_artbody.formats.table import load_geometry
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import has_api
 
@@ -91,7 +91,7 @@ def test_single_mesh_formats_hold_every_triangle(posed: Path, tmp_path: Path, ex
 
 def test_bad_format_and_empty_stage(posed: Path, tmp_path: Path) -> None:
     r = run_cli("export-mesh", posed, "-o", tmp_path / "x.fbx")
-    assert r.code == 1 and "export-mesh writes .glb" in r.err, r
+    assert r.code == 1 and "export-mesh writes .obj, .stl, .ply, .off, .gltf, .glb" in r.err, r
     assert not (tmp_path / "x.fbx").exists()
     empty = tmp_path / "empty.usda"
     assert run_cli("new", empty).code == 0

@@ -61,7 +61,9 @@ from pathlib import Path
 import numpy as np
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats.opener import read_input
 from usd_artbody.kinematics.rotations import euler_to_quat, quat_mul, quat_rotate
+from usd_artbody.model.skeleton_spec import SkeletonSpec
 
 POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
 ROTATION_CHANNELS = ("Xrotation", "Yrotation", "Zrotation")
@@ -525,10 +527,7 @@ def _motion(
 def load_bvh(path: str | os.PathLike[str]) -> BvhFile:
     """Read a BVH file (see the module docstring for conventions and errors)."""
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise InputError(f"cannot read it ({e.strerror})", str(p)) from None
+    data = read_input(p)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
@@ -616,3 +615,15 @@ __all__ = [
     "parse_bvh",
     "write_bvh",
 ]
+
+
+def read_skeleton(path: str | os.PathLike[str], *, allow_outside: bool = False) -> SkeletonSpec:
+    """The table's skeleton reader: the hierarchy of a BVH file, the body named after it."""
+    from usd_artbody.animation.bvh_motion import body_name_for, bvh_skeleton_spec
+
+    return bvh_skeleton_spec(load_bvh(path), body_name_for(path))
+
+
+def read_motion(path: str | os.PathLike[str], *, allow_outside: bool = False) -> BvhFile:
+    """The table's motion reader: :func:`load_bvh` (hierarchy and frames)."""
+    return load_bvh(path)

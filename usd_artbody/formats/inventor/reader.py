@@ -47,7 +47,7 @@ Conventions
   determinant), baked into the world-space points, flips it. Primitives are always
   counter-clockwise before their transform.
 - **Primitives** (Cube, Sphere, Cylinder, Cone) are tessellated as documented in
-  :mod:`usd_artbody.formats._inventor_primitives` (12 / 200 / 64 / 48 triangles) and carry
+  :mod:`usd_artbody.formats.tessellate` (12 / 200 / 64 / 48 triangles) and carry
   ``primitive = {"type", size fields, "matrix"}`` so a caller may keep them implicit.
   They take the first diffuse colour (Inventor's per-part colouring is not reproduced).
 - **File** (and VRML's ``WWWInline`` with a local name) reads the named file relative to the
@@ -84,12 +84,12 @@ from typing import IO, Any
 
 import numpy as np
 
-from usd_artbody.formats import _inventor_primitives as primitives
-from usd_artbody.formats import _inventor_shapes as shapes
-from usd_artbody.formats._inventor_ascii import AsciiParser
-from usd_artbody.formats._inventor_binary import BinaryParser
-from usd_artbody.formats._inventor_nodes import SHAPE_TYPES
-from usd_artbody.formats._inventor_tree import (
+from usd_artbody.formats import tessellate
+from usd_artbody.formats.inventor import _shapes as shapes
+from usd_artbody.formats.inventor._ascii import AsciiParser
+from usd_artbody.formats.inventor._binary import BinaryParser
+from usd_artbody.formats.inventor._nodes import SHAPE_TYPES
+from usd_artbody.formats.inventor._tree import (
     MAX_DEPTH,
     InventorError,
     InventorNode,
@@ -99,7 +99,10 @@ from usd_artbody.formats._inventor_tree import (
     deep_recursion,
     field_segment,
 )
-from usd_artbody.model.faceset import FaceSet
+from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.opener import read_input
+from usd_artbody.formats.resolver import AssetFolder, OutsideFolder
+from usd_artbody.model.faceset import FaceSet, fan_triangles
 
 __all__ = [
     "MAX_DEPTH",
@@ -148,12 +151,7 @@ def _is_file(path: str | os.PathLike[str]) -> bool:
 def _read_input(path_or_file: str | os.PathLike[str] | IO[bytes]) -> tuple[bytes, str]:
     if isinstance(path_or_file, (str, os.PathLike)):
         source = os.fspath(path_or_file)
-        try:
-            with open(source, "rb") as f:
-                return f.read(), source
-        except (OSError, ValueError) as exc:
-            reason = exc.strerror if isinstance(exc, OSError) else str(exc)
-            raise InventorError(f"cannot open: {reason}", source) from exc
+        return read_input(source, InventorError), source
     data = path_or_file.read()
     source = str(getattr(path_or_file, "name", "<stream>"))
     if isinstance(data, str):
@@ -311,8 +309,8 @@ def _load(
     data, source = _read_input(path_or_file)
     with deep_recursion(), np.errstate(all="ignore"):
         scene = _parse_bytes(data, source)
-        root_dir = Path(source).resolve().parent if _is_file(source) else Path.cwd().resolve()
-        traversal = _Traversal(root_dir, allow_outside, max_points, visit)
+        anchor = source if _is_file(source) else Path.cwd() / "<stream>"
+        traversal = _Traversal(AssetFolder.of(anchor, allow_outside), max_points, visit)
         facesets = traversal.run(scene)
     return facesets, traversal.messages(source)
 
@@ -572,14 +570,12 @@ class _Traversal:
 
     def __init__(
         self,
-        root_dir: Path,
-        allow_outside: bool,
+        assets: AssetFolder,
         max_points: int,
         visit: NodeVisitor | None = None,
     ) -> None:
-        self.root_dir = root_dir
+        self.assets = assets
         self.visit = visit
-        self.allow_outside = allow_outside
         self.max_points = max_points
         self.facesets: list[FaceSet] = []
         self.type_counts: dict[str, int] = {}
@@ -669,20 +665,10 @@ class _Traversal:
         self.skipped[node_type] = (count + 1, first, reason)
 
     def _make_names_unique(self) -> None:
-        taken = {fs.name for fs in self.facesets}
-        used: set[str] = set()
-        next_suffix: dict[str, int] = {}
-        for fs in self.facesets:
-            if fs.name not in used:
-                used.add(fs.name)
-                continue
-            base = fs.name
-            k = next_suffix.get(base, 1)
-            while f"{base}_{k}" in taken or f"{base}_{k}" in used:
-                k += 1
-            next_suffix[base] = k + 1
-            fs.name = f"{base}_{k}"
-            used.add(fs.name)
+        for fs, name in zip(
+            self.facesets, unique_names([f.name for f in self.facesets]), strict=True
+        ):
+            fs.name = name
 
     def _error(self, node: InventorNode, path: list[str], message: str) -> InventorError:
         return InventorError(message, node.source, node.location or None, "/".join(path))
@@ -858,21 +844,16 @@ class _Traversal:
             raise self._error(node, path, f"{node.type} name {name!r} holds a NUL character")
         base = Path(node.source).parent if _is_file(node.source) else Path.cwd()
         try:
-            target = (base / name).resolve()
+            target = self.assets.resolve(name, base, f"{node.type} names {name!r}")
+        except OutsideFolder as exc:
+            raise self._error(node, path, str(exc)) from None
         except (OSError, RuntimeError) as exc:
             raise self._error(node, path, f"{node.type} names {name!r}: {exc}") from None
-        if not self.allow_outside and not target.is_relative_to(self.root_dir):
-            raise self._error(
-                node,
-                path,
-                f"{node.type} names {name!r}, outside {self.root_dir} "
-                "(pass allow_outside=True to follow it)",
-            )
         if target in self.open_files:
             raise self._error(node, path, f"{node.type} {name!r} includes itself")
         scene = self.file_scenes.get(target)
         if scene is None:
-            if not _is_file(target):
+            if not target.exists():
                 raise self._error(node, path, f"{node.type} names {name!r}: no such file")
             scene = read_inventor_scene(target)
             self._check_expansion(scene)
@@ -1076,21 +1057,23 @@ class _Traversal:
         t = node.type
         if t == "Cube":
             size = tuple(float(f.get(k, 2.0)) for k in ("width", "height", "depth"))
-            points, counts, indices = primitives.cube(*size)
+            points, counts, indices = tessellate.box(*size)
+            indices = fan_triangles(counts, indices).ravel()  # 12 triangles, as Inventor draws
+            counts = np.full(len(indices) // 3, 3, dtype=np.int32)
             info: dict[str, Any] = {"type": "Cube", "size": size}
         elif t == "Sphere":
             radius = float(f.get("radius", 1.0))
-            points, counts, indices = primitives.sphere(radius)
+            points, counts, indices = tessellate.sphere(radius)
             info = {"type": "Sphere", "radius": radius}
         elif t == "Cylinder":
-            parts = self._parts(f, primitives.CYLINDER_PARTS)
+            parts = self._parts(f, tessellate.CYLINDER_PARTS)
             radius, height = float(f.get("radius", 1.0)), float(f.get("height", 2.0))
-            points, counts, indices = primitives.cylinder(radius, height, parts)
+            points, counts, indices = tessellate.cylinder(radius, height, parts=parts)
             info = {"type": "Cylinder", "radius": radius, "height": height, "parts": parts}
         else:
-            parts = self._parts(f, primitives.CONE_PARTS)
+            parts = self._parts(f, tessellate.CONE_PARTS)
             radius, height = float(f.get("bottomRadius", 1.0)), float(f.get("height", 2.0))
-            points, counts, indices = primitives.cone(radius, height, parts)
+            points, counts, indices = tessellate.cone(radius, height, parts=parts)
             info = {"type": "Cone", "bottomRadius": radius, "height": height, "parts": parts}
         if len(counts) == 0:
             return

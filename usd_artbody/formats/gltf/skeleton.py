@@ -5,12 +5,11 @@ space (so skeleton and geometry line up without calibration), links estimated by
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
-from pxr import Tf
 
-from usd_artbody.formats.gltf import GltfSkin, load_gltf_skin
+from usd_artbody.formats.gltf.reader import GltfSkin, load_gltf_skin
+from usd_artbody.formats.names import body_name, identifier
 from usd_artbody.model.link_estimation import estimate_tails
 from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
@@ -21,20 +20,24 @@ def skin_points(skin: GltfSkin) -> np.ndarray:
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 
-def gltf_skeleton_spec(path: str | os.PathLike[str], skin: int = 0) -> SkeletonSpec:
-    """Joints of a glTF skin as ball joints (the root free) at their bind positions."""
-    sk = load_gltf_skin(path, skin)
-    return skeleton_spec_from_skin(sk, Path(path).stem)
+def gltf_skeleton_spec(
+    path: str | os.PathLike[str], skin: int = 0, allow_outside: bool = False
+) -> SkeletonSpec:
+    """Joints of a glTF skin as ball joints (the root free) at their bind positions, the body
+    named after the file (its spelling kept)."""
+    sk = load_gltf_skin(path, skin, allow_outside)
+    return skeleton_spec_from_skin(sk, body_name(path))
 
 
 def skeleton_spec_from_skin(sk: GltfSkin, name: str = "Body") -> SkeletonSpec:
+    """The skin's joints as a SkeletonSpec named *name* (made an identifier, case kept)."""
     pos = sk.bind_world[:, :3, 3]
     pts = skin_points(sk)
     tails = estimate_tails(pos, sk.parents, pts)
     ext = (pts if len(pts) else pos).max(axis=0) - (pts if len(pts) else pos).min(axis=0)
     up = "Z" if ext[2] > ext[1] and ext[2] >= ext[0] else "Y"
     forward = (0.0, -1.0, 0.0) if up == "Z" else (0.0, 0.0, 1.0)
-    spec = SkeletonSpec(Tf.MakeValidIdentifier(name.capitalize() or "Body"), [], up, 1.0, forward)
+    spec = SkeletonSpec(identifier(name, "Body"), [], up, 1.0, forward)
     for i, jname in enumerate(sk.joint_names):
         p = int(sk.parents[i])
         spec.joints.append(
