@@ -23,7 +23,7 @@ import usd_artbody  # noqa: F401
 from usd_artbody.animation.keys import write_samples
 from usd_artbody.kinematics.rotations import quat_normalize
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import build_body
+from usd_artbody.model.body_build import build_body
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_binding import human_with_fingers

@@ -23,7 +23,8 @@ import usd_artbody  # noqa: F401
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.kinematics.rig import Rig
-from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, build_body, load_template
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, load_template
 from usd_artbody.templates.sample_data import tube_mesh
 
 

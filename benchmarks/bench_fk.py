@@ -24,7 +24,8 @@ import usd_artbody  # noqa: F401
 from usd_artbody.kinematics import fk
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import quat_normalize, quat_to_matrix
-from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import load_template
 
 
 def make_tree(n: int, rng: np.random.Generator) -> np.ndarray:

@@ -30,7 +30,8 @@ import usd_artbody  # noqa: F401
 from usd_artbody.kinematics.ik import Effector, IKSolver, solve_ik, solve_trajectory
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import quat_to_euler
-from usd_artbody.model.skeleton_spec import build_body, from_json
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import from_json
 
 # The 7-DOF chain of tests/test_ik.py.
 ARM7 = {

@@ -28,7 +28,8 @@ from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.stage_writer import write_binding
 from usd_artbody.kinematics.rig import Rig
-from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import load_template
 from usd_artbody.stage.authoring import save_layer
 from usd_artbody.stage.usdskel import export_usdskel
 from usd_artbody.templates.sample_data import tube_mesh

@@ -18,8 +18,9 @@ from usd_artbody.binding.split import choose_bind_flag, split_paper
 from usd_artbody.commands import Editor
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.kinematics.rig import Rig
+from usd_artbody.model.body_build import build_body
 from usd_artbody.model.faceset import FaceSet
-from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.model.skeleton_spec import load_template
 from usd_artbody.stage.validation import validate
 from usd_artbody.templates.sample_data import _HUMAN_PARTS, _faceset, capsule, procedural_human
 

@@ -19,8 +19,9 @@ from usd_artbody.formats.gltf_skeleton import skeleton_spec_from_skin
 from usd_artbody.formats.inventor import load_inventor
 from usd_artbody.formats.inventor_skeleton import inventor_skeleton
 from usd_artbody.kinematics.rig import Rig
+from usd_artbody.model.body_build import build_body
 from usd_artbody.model.faceset import FaceSet
-from usd_artbody.model.skeleton_spec import build_body, load_skeleton_file
+from usd_artbody.model.skeleton_spec import load_skeleton_file
 from usd_artbody.stage.validation import validate
 
 ROBOTS = Path("/usr/share/inventor/data/models/robots")

@@ -24,12 +24,13 @@ from usd_artbody.animation.bvh_motion import (
     load_name_map,
 )
 from usd_artbody.commands import Editor
-from usd_artbody.errors import CommandError, InputError
+from usd_artbody.errors import InputError, ModelError
 from usd_artbody.formats.bvh import dumps_bvh, load_bvh, parse_bvh
 from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.kinematics.rotations import matrix_to_quat, quat_conj, quat_mul, quat_rotate
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import load_template
 from usd_artbody.stage.validation import validate
 
 BVH = DATA / "bvh"
@@ -431,13 +432,13 @@ def test_new_body_from_bvh_undo(tmp_path: Path) -> None:
 def test_motion_errors(human_stage: Path, tmp_path: Path) -> None:
     stage = Usd.Stage.Open(str(human_stage))
     ed = Editor(stage)
-    with pytest.raises(CommandError, match=r"no joint of .* matches"):
+    with pytest.raises(ModelError, match=r"no joint of .* matches"):
         ed.run("motion", bvh=str(BVHIO))
-    with pytest.raises(CommandError, match="'Tail'"):
+    with pytest.raises(ModelError, match="'Tail'"):
         apply_motion(stage, BVHIO, {"Tail": "pelvis"})
-    with pytest.raises(CommandError, match="'wing'"):
+    with pytest.raises(ModelError, match="'wing'"):
         apply_motion(stage, BVHIO, {"Hips": "wing"})
-    with pytest.raises(CommandError, match="several"):
+    with pytest.raises(ModelError, match="several"):
         apply_motion(stage, BVHIO, {"Hips": "pelvis", "Chest": "pelvis"})
     bad = tmp_path / "bad.json"
     bad.write_text('{"Hips": "pelvis",\n "Chest" "chest"}')

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.commands import Editor, all_commands
-from usd_artbody.errors import ArtBodyError, CommandError, JointNotFound, LimitError
+from usd_artbody.errors import ArtBodyError, CommandError, JointNotFound, LimitError, ModelError
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model.body import Body
 from usd_artbody.stage.validation import validate
@@ -139,9 +139,9 @@ def test_set_type_resets_pose_and_limits_validate(tmp_path: Path) -> None:
     j = ed.body.joint("spine")
     assert j.joint_type == "revolute" and j.limits[0].size == 0
     assert j.dof_values() == pytest.approx([0])
-    with pytest.raises(CommandError, match="min 10 > max 5"):
+    with pytest.raises(ModelError, match="min 10 > max 5"):
         ed.run("set", joint="spine", limits=[(10, 5)])
-    with pytest.raises(CommandError, match="needs 1 limit"):
+    with pytest.raises(ModelError, match="needs 1 limit"):
         ed.run("set", joint="spine", limits=[(1, 5), (1, 2)])
     ed.run("pose", joint="spine", values=[40])
     r = ed.run("set", joint="spine", limits=[(-20, 20)])
@@ -157,7 +157,7 @@ def test_pose_clamps_or_raises_never_exceeds(tmp_path: Path) -> None:
     with pytest.raises(LimitError, match="outside its limits"):
         ed.run("pose", joint="l_knee", values=[-5], strict=True)
     assert _text(ed) == before  # a failed command changes nothing
-    with pytest.raises(CommandError, match="takes 1 value"):
+    with pytest.raises(ModelError, match="takes 1 value"):
         ed.run("pose", joint="l_knee", values=[1, 2])
     assert len(ed.journal.undo_stack) == 2
 

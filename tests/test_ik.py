@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd
 
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import ModelError
 from usd_artbody.kinematics.ik import (
     Effector,
     IKResult,
@@ -26,7 +26,8 @@ from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import matrix_to_quat, quat_normalize, quat_to_matrix
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import build_body, from_json, load_template
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import from_json, load_template
 
 # The 7-DOF chain (also in benchmarks/bench_ik.py): shoulder ball 3 + elbow revolute 1 +
 # wrist universal 2 + hand revolute 1, every DOF limited. The upper arm is slightly bent at
@@ -530,7 +531,7 @@ def test_non_uniform_body_scale_is_refused() -> None:
     stage = Usd.Stage.CreateInMemory()
     rig = Rig.from_body(build_body(stage, from_json(ARM7)))
     rig = dataclasses.replace(rig, root_matrix=np.diag([1.0, 2.0, 1.0, 1.0]))
-    with pytest.raises(CommandError, match="uniform scale"):
+    with pytest.raises(ModelError, match="uniform scale"):
         solve_ik(rig, None, Effector(HAND, [0.5, 0, 0]))
 
 
@@ -586,31 +587,31 @@ def test_bad_requests(arm, human) -> None:
     _, rig = arm
     _, hrig = human
     eff = Effector(HAND, [0.5, 0.0, 0.0], point="end")
-    with pytest.raises(CommandError, match="unknown IK method"):
+    with pytest.raises(ModelError, match="unknown IK method"):
         solve_ik(rig, None, eff, method="fabrik")  # type: ignore[arg-type]
-    with pytest.raises(CommandError, match="no joint named"):
+    with pytest.raises(ModelError, match="no joint named"):
         solve_ik(rig, None, Effector("nose", [0, 0, 0]))
-    with pytest.raises(CommandError, match="out of range"):
+    with pytest.raises(ModelError, match="out of range"):
         solve_ik(rig, None, Effector(9, [0, 0, 0]))
-    with pytest.raises(CommandError, match="values0 must have shape"):
+    with pytest.raises(ModelError, match="values0 must have shape"):
         solve_ik(rig, np.zeros(3), eff)
-    with pytest.raises(CommandError, match="not an ancestor"):
+    with pytest.raises(ModelError, match="not an ancestor"):
         solve_ik(hrig, None, Effector("l_wrist", [0, 0, 0]), root="r_elbow")
-    with pytest.raises(CommandError, match="no joint can move"):
+    with pytest.raises(ModelError, match="no joint can move"):
         solve_ik(rig, None, eff, pinned={0, 1, 2, 3})
-    with pytest.raises(CommandError, match="zero quaternion"):
+    with pytest.raises(ModelError, match="zero quaternion"):
         solve_ik(rig, None, Effector(HAND, [0.5, 0, 0], orientation=[0, 0, 0, 0]))
-    with pytest.raises(CommandError, match="weight"):
+    with pytest.raises(ModelError, match="weight"):
         solve_ik(rig, None, Effector(HAND, [0.5, 0, 0], weight=-1.0))
-    with pytest.raises(CommandError, match="3 finite numbers"):
+    with pytest.raises(ModelError, match="3 finite numbers"):
         solve_ik(rig, None, Effector(HAND, [np.nan, 0, 0]))
-    with pytest.raises(CommandError, match="'end'"):
+    with pytest.raises(ModelError, match="'end'"):
         solve_ik(rig, None, Effector(HAND, [0.5, 0, 0], point="tip"))
-    with pytest.raises(CommandError, match="at least one effector"):
+    with pytest.raises(ModelError, match="at least one effector"):
         solve_ik(rig, None, [])
-    with pytest.raises(CommandError, match="tolerances must be positive"):
+    with pytest.raises(ModelError, match="tolerances must be positive"):
         solve_ik(rig, None, eff, tolerance=0.0)
-    with pytest.raises(CommandError, match="joint="):
+    with pytest.raises(ModelError, match="joint="):
         solve_trajectory(rig, None, np.zeros((3, 3)))
 
 

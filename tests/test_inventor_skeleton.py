@@ -23,7 +23,7 @@ from usd_artbody.errors import InputError
 from usd_artbody.formats.inventor import InventorNode, load_inventor, traverse_inventor
 from usd_artbody.formats.inventor_skeleton import InventorSkeleton, inventor_skeleton
 from usd_artbody.kinematics.rig import Rig
-from usd_artbody.model.skeleton_spec import build_body
+from usd_artbody.model.body_build import build_body
 
 ROBOTS = Path("/usr/share/inventor/data/models/robots")
 S = 0.0208  # the robots' top scaleFactor (not in kitMan)

@@ -13,7 +13,7 @@ from tests.conftest import run_cli
 from usd_artbody.animation.interpolation import JointKeys, evaluate
 from usd_artbody.animation.keys import read_keys, sample_times
 from usd_artbody.commands import Editor
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import ModelError
 from usd_artbody.model.body import Body
 from usd_artbody.stage.validation import validate
 
@@ -95,7 +95,7 @@ def test_key_without_values_keys_the_current_pose_and_unkey(tmp_path: Path) -> N
     ed.run("unkey", joint="l_elbow", time=10)
     keys = read_keys(ed.body.joint("l_elbow"))
     assert keys.times.tolist() == [0, 5]
-    with pytest.raises(CommandError, match="no key at time 7"):
+    with pytest.raises(ModelError, match="no key at time 7"):
         ed.run("unkey", joint="l_elbow", time=7)
     before = ed.layer.ExportToString()
     ed.run("key", joint="l_elbow", values=[5], time=3)  # clamped into [-150, 0]

@@ -21,7 +21,8 @@ from usd_artbody.kinematics.rotations import (
 )
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import build_body, from_json
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import from_json
 
 
 def _planar_arm(stage: Usd.Stage) -> Body:

@@ -21,6 +21,7 @@ from usd_artbody.errors import (  # noqa: E402
     InputError,
     JointNotFound,
     LimitError,
+    ModelError,
     StageError,
 )
 from usd_artbody.kinematics.rig import Rig  # noqa: E402
@@ -38,6 +39,7 @@ __all__ = [
     "JointNotFound",
     "JointSpec",
     "LimitError",
+    "ModelError",
     "Rig",
     "SkeletonSpec",
     "StageError",

@@ -29,9 +29,10 @@ def main(out_dir: str = "bvh_out") -> dict[str, Path]:
     r = ed.run("motion", bvh=str(HERE / "clip.bvh"), map=str(HERE / "names.json"))
     print(r.message)
     files = {"stage": save_layer(layer, out / "human_with_clip.usda"), "map": HERE / "names.json"}
-    from usd_artbody.animation.bvh_motion import export_bvh
+    from usd_artbody.animation.bvh_motion import bvh_from_body
+    from usd_artbody.formats.bvh import write_bvh
 
-    files["bvh"] = export_bvh(ed.body, out / "human20.bvh")
+    files["bvh"] = write_bvh(bvh_from_body(ed.body), out / "human20.bvh")
     print(f"mapped {len(names)} joints; wrote {files['stage']} and {files['bvh']}")
     return files
 

@@ -1,5 +1,5 @@
 """BVH motion and bodies: a body from a BVH file (with its motion), a BVH clip retargeted onto
-an existing body, and a body's motion written back as BVH.
+an existing body, and a body's motion as a BVH file object (``formats.bvh.write_bvh`` writes it).
 
 Frames and time codes
 ---------------------
@@ -70,8 +70,8 @@ rotation away from rest, so an A-posed clip on a T-posed body keeps the differen
 The clip replaces the keys of the joints it drives and sets the stage's frame rate to the
 clip's; frames go to time codes ``start + k``; the time range grows to cover them.
 
-Export (:func:`export_bvh`)
----------------------------
+Export (:func:`bvh_from_body`)
+------------------------------
 Joints in the body's depth-first order with their prim names; OFFSETs the rest offsets in
 body space (the body prim's own transform is not included); channels: ``X/Y/Zposition``
 first for joints with translation DOFs (free, prismatic, cylindrical), then the three
@@ -95,13 +95,12 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 
 from usd_artbody.animation.interpolation import JointKeys, evaluate
 from usd_artbody.animation.keys import extend_time_range, read_keys, write_keys
-from usd_artbody.errors import CommandError, InputError
+from usd_artbody.errors import InputError, ModelError
 from usd_artbody.formats.bvh import (
     POSITION_CHANNELS,
     BvhFile,
     BvhJoint,
     load_bvh,
-    write_bvh,
 )
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import (
@@ -114,8 +113,9 @@ from usd_artbody.kinematics.rotations import (
 )
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model.body import Body, Joint
+from usd_artbody.model.body_build import build_body
 from usd_artbody.model.link_estimation import estimate_tails
-from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, build_body
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
 
 # -- the skeleton ------------------------------------------------------------------------------
 
@@ -355,13 +355,6 @@ def bvh_from_body(body: Body, times: np.ndarray | None = None) -> BvhFile:
     return BvhFile(bvh_joints, 1.0 / rate, motion, str(stage.GetRootLayer().identifier))
 
 
-def export_bvh(
-    body: Body, out_path: str | os.PathLike[str], times: np.ndarray | None = None
-) -> Path:
-    """Write the body's joints and keyed/sampled motion as a BVH file; returns its path."""
-    return write_bvh(bvh_from_body(body, times), out_path)
-
-
 # -- retargeting -------------------------------------------------------------------------------
 
 
@@ -436,13 +429,13 @@ def _match(
     name_map = dict(name_map or {})
     unknown = [k for k in name_map if k not in bvh_index]
     if unknown:
-        raise CommandError(
+        raise ModelError(
             f"motion: the name map names joint(s) {', '.join(map(repr, unknown))} that "
             f"{source} does not have"
         )
     missing = [v for v in name_map.values() if v not in index]
     if missing:
-        raise CommandError(
+        raise ModelError(
             f"motion: the name map names body joint(s) {', '.join(map(repr, missing))} "
             "that the body does not have"
         )
@@ -458,7 +451,7 @@ def _match(
     targets = list(pairs.values())
     dup = {body_names[t] for t in targets if targets.count(t) > 1}
     if dup:
-        raise CommandError(
+        raise ModelError(
             f"motion: body joint(s) {', '.join(sorted(dup))} are matched by several BVH joints"
         )
     unmatched = [n for i, n in enumerate(bvh.names) if i not in pairs]
@@ -523,20 +516,20 @@ def apply_motion(
     stage = body.stage
     layer = ctx.layer if ctx is not None else body.layer
     if scale is not None and not (np.isfinite(scale) and scale > 0):
-        raise CommandError(f"motion: scale must be a number > 0, got {scale}")
+        raise ModelError(f"motion: scale must be a number > 0, got {scale}")
     if not np.isfinite(start):
-        raise CommandError("motion: start must be a finite number")
+        raise ModelError("motion: start must be a finite number")
     if isinstance(name_map, (str, os.PathLike)):
         name_map = load_name_map(name_map)
     bvh = load_bvh(bvh_path)
     rig, rest_q, rest_p = _rest_frames(body)
     pairs, unmatched = _match(bvh, rig.names, name_map, str(bvh_path))
     if not pairs:
-        raise CommandError(
+        raise ModelError(
             f"motion: no joint of {bvh_path} matches a body joint by name (give a name map)"
         )
     if bvh.frame_count == 0:
-        raise CommandError(f"motion: {bvh_path} has no frames")
+        raise ModelError(f"motion: {bvh_path} has no frames")
     z_up = UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z
     up = 2 if z_up else 1
     conv = quat_about(0, 90.0) if z_up else quat_identity()  # file's Y-up to the stage's Z-up
@@ -615,7 +608,6 @@ __all__ = [
     "bvh_dof_values",
     "bvh_from_body",
     "bvh_skeleton_spec",
-    "export_bvh",
     "hip_height_scale",
     "load_name_map",
     "prim_names",

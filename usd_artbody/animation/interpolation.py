@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import ModelError
 from usd_artbody.kinematics.rotations import quat_conj, quat_mul, quat_normalize
 from usd_artbody.model import joint_types as jt
 
@@ -32,7 +32,7 @@ class JointKeys:
     def with_key(self, time: float, values: np.ndarray, interpolation: str = "linear"):
         """A copy with a key at *time* (replacing one there)."""
         if interpolation not in INTERPOLATIONS:
-            raise CommandError(f"unknown interpolation {interpolation!r} (linear, held or cubic)")
+            raise ModelError(f"unknown interpolation {interpolation!r} (linear, held or cubic)")
         values = np.asarray(values, dtype=np.float64).reshape(1, -1)
         keep = np.abs(self.times - time) > 1e-9
         times = np.concatenate([self.times[keep], [float(time)]])
@@ -45,7 +45,7 @@ class JointKeys:
     def without_key(self, time: float):
         keep = np.abs(self.times - time) > 1e-9
         if keep.all():
-            raise CommandError(f"no key at time {time:g}")
+            raise ModelError(f"no key at time {time:g}")
         return JointKeys(
             self.times[keep],
             self.values[keep],

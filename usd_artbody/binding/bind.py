@@ -24,7 +24,7 @@ from usd_artbody.binding.segmentation import (
     element_boxes,
 )
 from usd_artbody.binding.split import SPLIT_MODES, choose_bind_flag, split_general, split_paper
-from usd_artbody.errors import ArtBodyError
+from usd_artbody.errors import ModelError
 from usd_artbody.model.faceset import FaceSet
 from usd_artbody.progress import report
 
@@ -47,9 +47,9 @@ class BindOptions:
 
     def check(self) -> None:
         if self.mode not in SPLIT_MODES:
-            raise ArtBodyError(f"unknown binding mode {self.mode!r} (general or paper)")
+            raise ModelError(f"unknown binding mode {self.mode!r} (general or paper)")
         if self.calibration not in CALIBRATION_MODES:
-            raise ArtBodyError(f"unknown calibration {self.calibration!r}")
+            raise ModelError(f"unknown calibration {self.calibration!r}")
 
 
 @dataclass
@@ -100,7 +100,7 @@ def bind_facesets(
     opt = options or BindOptions()
     opt.check()
     if skeleton.count == 0:
-        raise ArtBodyError("binding: the skeleton has no joints")
+        raise ModelError("binding: the skeleton has no joints")
     # 3.2 preprocessing
     faces: FacesetArray = faceset_array(facesets)
     # 3.3 segmentation: calibration (eq. 3) and boxes
@@ -114,7 +114,7 @@ def bind_facesets(
     if not table.table.any():
         g_lo, g_hi = faces.bounds()
         k_lo, k_hi = skel.bounds()
-        raise ArtBodyError(
+        raise ModelError(
             "binding: skeleton and geometry do not overlap at all (geometry box "
             f"{np.round(g_lo, 4).tolist()}..{np.round(g_hi, 4).tolist()}, skeleton box "
             f"{np.round(k_lo, 4).tolist()}..{np.round(k_hi, 4).tolist()}); calibrate, or "

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usd_artbody.errors import ArtBodyError
+from usd_artbody.errors import ModelError
 from usd_artbody.model.faceset import FaceSet
 
 
@@ -124,13 +124,13 @@ def face_centres_and_areas(fs: FaceSet) -> tuple[np.ndarray, np.ndarray]:
 def faceset_array(facesets: list[FaceSet]) -> FacesetArray:
     """Build the faceset array; empty facesets and non-finite points are refused by name."""
     if not facesets:
-        raise ArtBodyError("binding: no facesets to bind")
+        raise ModelError("binding: no facesets to bind")
     mins, maxs, cents, areas = [], [], [], []
     for fs in facesets:
         if fs.face_count == 0:
-            raise ArtBodyError(f"binding: faceset {fs.name!r} ({fs.node_path}) has no faces")
+            raise ModelError(f"binding: faceset {fs.name!r} ({fs.node_path}) has no faces")
         if not np.all(np.isfinite(fs.points)):
-            raise ArtBodyError(
+            raise ModelError(
                 f"binding: faceset {fs.name!r} ({fs.node_path}) has non-finite points (NaN/inf)"
             )
         lo, hi = fs.bounds()
@@ -146,9 +146,9 @@ def skeleton_array(rig, world: np.ndarray | None = None) -> SkeletonArray:
     """The skeleton array of a :class:`~usd_artbody.kinematics.rig.Rig` at rest (or given world
     matrices)."""
     if rig.count == 0:
-        raise ArtBodyError("binding: the skeleton has no joints")
+        raise ModelError("binding: the skeleton has no joints")
     w = rig.fk(rig.rest_dofs()) if world is None else world
     origins, ends = rig.link_points(w)
     if not (np.all(np.isfinite(origins)) and np.all(np.isfinite(ends))):
-        raise ArtBodyError("binding: the skeleton has non-finite joint positions")
+        raise ModelError("binding: the skeleton has non-finite joint positions")
     return SkeletonArray(list(rig.names), rig.ids.copy(), rig.parents.copy(), origins, ends)

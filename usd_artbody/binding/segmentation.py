@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from usd_artbody.binding.preprocessing import FacesetArray, SkeletonArray
-from usd_artbody.errors import ArtBodyError
+from usd_artbody.errors import ModelError
 
 CALIBRATION_MODES = ("axis", "uniform", "none")
 
@@ -63,14 +63,14 @@ def calibrate(
 ) -> Calibration:
     """Eq. 3: the map placing the skeleton's box onto the geometry's box."""
     if mode not in CALIBRATION_MODES:
-        raise ArtBodyError(f"unknown calibration {mode!r} (axis, uniform or none)")
+        raise ModelError(f"unknown calibration {mode!r} (axis, uniform or none)")
     s_lo, s_hi = skel.bounds()
     g_lo, g_hi = faces.bounds()
     if mode == "none":
         return Calibration(mode, np.ones(3), np.zeros(3), np.zeros(3))
     s_ext, g_ext = s_hi - s_lo, g_hi - g_lo
     if s_ext.max() <= 0:
-        raise ArtBodyError("binding: the skeleton has no extent (all joints at one point)")
+        raise ModelError("binding: the skeleton has no extent (all joints at one point)")
     flat = s_ext < flat * s_ext.max()
     ratio = g_ext / np.where(flat, 1.0, s_ext)
     mean = float(ratio[~flat].mean())

@@ -19,7 +19,8 @@ from usd_artbody.kinematics.rotations import euler_to_quat, quat_conj, quat_mul,
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
 from usd_artbody.model.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
-from usd_artbody.model.skeleton_spec import TEMPLATES, build_body, load_template
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import TEMPLATES, load_template
 from usd_artbody.stage.authoring import clear_time_samples, set_attr
 
 _VT = Sdf.ValueTypeNames
@@ -147,7 +148,7 @@ def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> R
     """new-body on a stage whose body has no joints yet (the geometry came first): the
     skeleton goes into that body, in the stage's units and up axis."""
     from usd_artbody.formats.skeleton_sources import skeleton_spec_of
-    from usd_artbody.model.skeleton_spec import author_skeleton, spec_from_body
+    from usd_artbody.model.body_build import author_skeleton, spec_from_body
     from usd_artbody.stage.authoring import open_stage
 
     if name and name != body.name:

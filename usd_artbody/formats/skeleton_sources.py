@@ -18,7 +18,8 @@ from pxr import Sdf, Usd
 
 from usd_artbody.errors import InputError
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec, build_body, load_skeleton_file
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec, load_skeleton_file
 from usd_artbody.model.skeleton_spec import load_template as _template
 
 USD_EXT = (".usd", ".usda", ".usdc", ".usdz")

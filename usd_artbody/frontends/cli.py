@@ -679,7 +679,7 @@ def cmd_render(args) -> int:
 
 def cmd_export_skeleton(args) -> int:
     from usd_artbody.model.body import Body
-    from usd_artbody.model.skeleton_spec import spec_from_body
+    from usd_artbody.model.body_build import spec_from_body
     from usd_artbody.stage.authoring import atomic_output, open_stage
 
     stage = open_stage(args.stage, allow_outside=args.allow_outside)

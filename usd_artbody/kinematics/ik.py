@@ -60,7 +60,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import ModelError
 from usd_artbody.kinematics.dof_map import jump_pointers
 from usd_artbody.kinematics.rotations import AXIS_INDEX, quat_to_matrix
 
@@ -188,13 +188,13 @@ def _joint_index(rig: Rig, joint: int | str, what: str) -> int:
     if isinstance(joint, str):
         if joint in rig.names:
             return rig.names.index(joint)
-        raise CommandError(f"{what}: no joint named {joint!r}")
+        raise ModelError(f"{what}: no joint named {joint!r}")
     if isinstance(joint, (int, np.integer)) and not isinstance(joint, bool):
         j = int(joint)
         if 0 <= j < rig.count:
             return j
-        raise CommandError(f"{what}: joint index {j} out of range (0..{rig.count - 1})")
-    raise CommandError(f"{what}: expected a joint index or name, got {joint!r}")
+        raise ModelError(f"{what}: joint index {j} out of range (0..{rig.count - 1})")
+    raise ModelError(f"{what}: expected a joint index or name, got {joint!r}")
 
 
 class IKSolver:
@@ -232,7 +232,7 @@ class IKSolver:
         parents = np.asarray(rig.parents)
         self.joints = tuple(_joint_index(rig, j, "effector joint") for j in joints)
         if not self.joints:
-            raise CommandError("IK needs at least one effector")
+            raise ModelError("IK needs at least one effector")
         self.root = None if root is None else _joint_index(rig, root, "root")
         self.pinned = frozenset(_joint_index(rig, j, "pinned joint") for j in pinned)
         off = rig.dof_offsets
@@ -247,7 +247,7 @@ class IKSolver:
             path.reverse()
             if self.root is not None:
                 if self.root not in path:
-                    raise CommandError(
+                    raise ModelError(
                         f"root joint {rig.names[self.root]!r} is not an ancestor of effector "
                         f"joint {rig.names[j]!r}"
                     )
@@ -257,7 +257,7 @@ class IKSolver:
         moving = [[i for i in p if i not in self.pinned and off[i + 1] > off[i]] for p in paths]
         for j, m in zip(self.joints, moving, strict=True):
             if not m:
-                raise CommandError(f"no joint can move effector joint {rig.names[j]!r}")
+                raise ModelError(f"no joint can move effector joint {rig.names[j]!r}")
         moving_all = sorted(set().union(*map(set, moving)))
         needed: set[int] = set()
         for j in self.joints:
@@ -397,7 +397,7 @@ class IKSolver:
         norms = np.linalg.norm(r3, axis=0)
         scale = float(norms.mean())
         if not (scale > 0 and np.allclose(norms, scale, rtol=1e-6)):
-            raise CommandError("IK needs a body transform with a uniform scale")
+            raise ModelError("IK needs a body transform with a uniform scale")
         self.scale = scale
         self._root_rot = r3 / scale
         self._root_t = root_m[:3, 3].copy()
@@ -427,27 +427,27 @@ class IKSolver:
         cached by their values."""
         rig = self.rig
         if len(effectors) != len(self.joints):
-            raise CommandError(
+            raise ModelError(
                 f"this solver was compiled for {len(self.joints)} effector(s), got {len(effectors)}"
             )
         key_parts = []
         for e, (eff, j) in enumerate(zip(effectors, self.joints, strict=True)):
             if eff.joint != j and _joint_index(rig, eff.joint, "effector joint") != j:
-                raise CommandError(
+                raise ModelError(
                     f"effector {e} is on joint {eff.joint!r}; the solver expects {rig.names[j]!r}"
                 )
             pt = eff.point
             if isinstance(pt, str):
                 if pt != "end":
-                    raise CommandError(f"effector point must be (x, y, z) or 'end', not {pt!r}")
+                    raise ModelError(f"effector point must be (x, y, z) or 'end', not {pt!r}")
                 ptk: tuple = (float(rig.link_lengths[j]), 0.0, 0.0)
             else:
                 ptk = tuple(np.asarray(pt, dtype=np.float64).reshape(-1).tolist())
                 if len(ptk) != 3 or not all(math.isfinite(v) for v in ptk):
-                    raise CommandError(f"effector point must be 3 finite numbers, got {pt!r}")
+                    raise ModelError(f"effector point must be 3 finite numbers, got {pt!r}")
             w = eff.weight
             if not (isinstance(w, (int, float, np.number)) and w > 0 and math.isfinite(w)):
-                raise CommandError(f"effector weight must be a positive number, got {w!r}")
+                raise ModelError(f"effector weight must be a positive number, got {w!r}")
             key_parts.append((ptk, float(w), int(eff.priority), eff.orientation is not None))
         key = tuple(key_parts)
         lay = self._layouts.get(key)
@@ -494,11 +494,11 @@ class IKSolver:
         See :func:`solve_ik` for the parameters.
         """
         if method not in _METHODS:
-            raise CommandError(f"unknown IK method {method!r} (expected 'dls' or 'ccd')")
+            raise ModelError(f"unknown IK method {method!r} (expected 'dls' or 'ccd')")
         if max_iterations is None:
             max_iterations = 100 if method == "dls" else 500
         if max_iterations < 1:
-            raise CommandError("max_iterations must be at least 1")
+            raise ModelError("max_iterations must be at least 1")
         prob = _Problem(self, values0, effectors, tolerance, orientation_tolerance, damping)
         theta0 = prob.full[self.cols]
         run = prob.run_ccd if method == "ccd" else prob.run_dls
@@ -544,12 +544,12 @@ class IKSolver:
             if pos.ndim == 2:
                 pos = pos[:, None, :]
             if pos.ndim != 3 or pos.shape[1:] != (ne, 3):
-                raise CommandError(
+                raise ModelError(
                     f"trajectory targets must have shape (F, {ne}, 3), got {np.shape(positions)}"
                 )
             pts = list(points) if points is not None else [np.zeros(3)] * ne
             if len(pts) != ne:
-                raise CommandError(f"trajectory needs {ne} effector point(s), got {len(pts)}")
+                raise ModelError(f"trajectory needs {ne} effector point(s), got {len(pts)}")
             count = pos.shape[0]
             first = [Effector(j, pos[0, e], point=pts[e]) for e, j in enumerate(self.joints)]
         elif frames is not None:
@@ -557,7 +557,7 @@ class IKSolver:
             count = len(frames)
             first = frames[0] if count else []
         else:
-            raise CommandError("a trajectory needs frames or positions")
+            raise ModelError("a trajectory needs frames or positions")
         out = np.empty((count, self.ndof))
         ok = np.zeros(count, dtype=bool)
         if count == 0:
@@ -697,9 +697,9 @@ class _Problem:
         else:
             v0 = np.asarray(values0, dtype=np.float64)
             if v0.shape != (s.ndof,):
-                raise CommandError(f"values0 must have shape ({s.ndof},), got {v0.shape}")
+                raise ModelError(f"values0 must have shape ({s.ndof},), got {v0.shape}")
             if not np.isfinite(v0).all():
-                raise CommandError("values0 must be finite numbers")
+                raise ModelError("values0 must be finite numbers")
         self.full = np.append(np.minimum(np.maximum(v0, s.lo_all), s.hi_all), 0.0)
         self.buf = np.zeros((s._rows, 4, 4))
         self.buf[-1] = np.eye(4)
@@ -709,10 +709,10 @@ class _Problem:
         self.tol = 1e-5 * lay.length if tolerance is None else float(tolerance)
         self.otol = float(orientation_tolerance)
         if not (self.tol > 0 and self.otol > 0):
-            raise CommandError("tolerances must be positive")
+            raise ModelError("tolerances must be positive")
         damping = float(damping)
         if not damping >= 0:
-            raise CommandError("damping must be >= 0")
+            raise ModelError("damping must be >= 0")
         self.tol_body = self.tol / s.scale
         self.w_bias = damping * lay.length_b**2
         self.eq_slack = 1e-3 * self.tol_body**2
@@ -724,27 +724,27 @@ class _Problem:
         """New targets for the same effector set."""
         lay = self.lay
         if len(effectors) != len(lay.has_ori):
-            raise CommandError("every frame needs the same effectors")
+            raise ModelError("every frame needs the same effectors")
         try:
             pos = np.array([e.position for e in effectors], dtype=np.float64)
         except (TypeError, ValueError):
-            raise CommandError("effector positions must be 3 numbers each") from None
+            raise ModelError("effector positions must be 3 numbers each") from None
         if pos.shape != (len(effectors), 3) or not np.isfinite(pos).all():
-            raise CommandError("effector positions must be 3 finite numbers each")
+            raise ModelError("effector positions must be 3 finite numbers each")
         self.set_positions(pos)
         ori = [e.orientation for e in effectors]
         if [o is not None for o in ori] != lay.has_ori.tolist():
-            raise CommandError("every frame needs the same orientation targets")
+            raise ModelError("every frame needs the same orientation targets")
         if lay.ori_idx.size:
             try:
                 q = np.array([ori[e] for e in lay.ori_idx], dtype=np.float64)
             except (TypeError, ValueError):
-                raise CommandError("an orientation must be a quaternion (w, x, y, z)") from None
+                raise ModelError("an orientation must be a quaternion (w, x, y, z)") from None
             if q.shape != (len(lay.ori_idx), 4) or not np.isfinite(q).all():
-                raise CommandError("an orientation must be a quaternion (w, x, y, z)")
+                raise ModelError("an orientation must be a quaternion (w, x, y, z)")
             norm = np.linalg.norm(q, axis=1)
             if np.any(norm < 1e-9):
-                raise CommandError("an orientation must not be a zero quaternion")
+                raise ModelError("an orientation must not be a zero quaternion")
             self.rot_t = self.s._root_rot.T @ quat_to_matrix(q / norm[:, None])
         else:
             self.rot_t = np.zeros((0, 3, 3))
@@ -1146,10 +1146,10 @@ def _solver_for(
 def _effector_list(effectors: Effector | Sequence[Effector]) -> list[Effector]:
     effs = [effectors] if isinstance(effectors, Effector) else list(effectors)
     if not effs:
-        raise CommandError("IK needs at least one effector")
+        raise ModelError("IK needs at least one effector")
     for e in effs:
         if not isinstance(e, Effector):
-            raise CommandError(f"expected Effector objects, got {type(e).__name__}")
+            raise ModelError(f"expected Effector objects, got {type(e).__name__}")
     return effs
 
 
@@ -1205,7 +1205,7 @@ def solve_ik(
 
     Raises
     ------
-    CommandError
+    ModelError
         For a bad request: unknown joints, a root that is not an ancestor of an effector,
         an effector no joint can move, malformed targets, a bad method or tolerance.
     """
@@ -1273,16 +1273,16 @@ def solve_trajectory(
     }
     if isinstance(targets, np.ndarray) and targets.dtype != object:
         if joint is None:
-            raise CommandError("position targets need the effector joint (joint=...)")
+            raise ModelError("position targets need the effector joint (joint=...)")
         if targets.ndim != 2 or targets.shape[1] != 3:
-            raise CommandError(f"position targets must have shape (F, 3), got {targets.shape}")
+            raise ModelError(f"position targets must have shape (F, 3), got {targets.shape}")
         j = joint if isinstance(joint, str) else _joint_index(rig, joint, "effector joint")
         solver = _solver_for(rig, (j,), root, pinned)
         values, ok = solver.trajectory(values0, positions=targets, points=[point], **opts)
     else:
         frames = [_effector_list(f) for f in targets]
         if not frames:
-            raise CommandError("no frames to solve")
+            raise ModelError("no frames to solve")
         joints = tuple(
             e.joint if isinstance(e.joint, str) else _joint_index(rig, e.joint, "effector joint")
             for e in frames[0]

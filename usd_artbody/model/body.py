@@ -17,7 +17,7 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, Vt
 
-from usd_artbody.errors import CommandError, JointNotFound, StageError
+from usd_artbody.errors import JointNotFound, ModelError, StageError
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import has_api, prepend_api_schema, prim_spec, set_attr
@@ -43,7 +43,7 @@ def quat_array(q: Gf.Quatf | Gf.Quatd | None) -> np.ndarray:
 
 def _check_name(name: str) -> None:
     if not isinstance(name, str) or not Sdf.Path.IsValidIdentifier(name):
-        raise CommandError(
+        raise ModelError(
             f"{name!r} is not a valid joint name (letters, digits and _, not starting with a digit)"
         )
 
@@ -157,7 +157,7 @@ class Joint:
         names = tuple(d.name for d in self.dofs)
         v = np.asarray(values, dtype=np.float64).reshape(-1)
         if v.size != len(names):
-            raise CommandError(
+            raise ModelError(
                 f"joint {self.name} (#{self.id}) is {self.joint_type}: it takes {len(names)} "
                 f"value(s) ({' '.join(names) or 'none'}), got {v.size}"
             )
@@ -280,7 +280,7 @@ class Body:
         layer = stage.GetEditTarget().GetLayer()
         path = Sdf.Path.absoluteRootPath.AppendChild(name)
         if stage.GetPrimAtPath(path):
-            raise CommandError(f"a prim {path} already exists")
+            raise ModelError(f"a prim {path} already exists")
         with Sdf.ChangeBlock():
             spec = prim_spec(layer, path, "Xform")
             spec.SetInfo("kind", Kind.Tokens.component)
@@ -434,17 +434,17 @@ class Body:
         _check_name(name)
         jt.dofs_of(joint_type, axis)
         if rotation_order not in S.ROTATION_ORDERS:
-            raise CommandError(f"unknown rotation order {rotation_order!r}")
+            raise ModelError(f"unknown rotation order {rotation_order!r}")
         if any(j.name == name for j in self.iter_joints()):
-            raise CommandError(f"{self._where()}: a joint named {name!r} already exists")
+            raise ModelError(f"{self._where()}: a joint named {name!r} already exists")
         lo, hi = jt.check_limits(joint_type, *(limits or ([], [])), what=name, axis=axis)
         parent_path = self.joint(parent).path if parent is not None else self.path
         path = parent_path.AppendChild(name)
         if self.stage.GetPrimAtPath(path):
-            raise CommandError(f"{self._where()}: a prim {path} already exists")
+            raise ModelError(f"{self._where()}: a prim {path} already exists")
         new_id = self.next_id if joint_id is None else int(joint_id)
         if not np.isfinite(link_length) or link_length < 0:
-            raise CommandError(f"{name}: link length must be a number >= 0, got {link_length}")
+            raise ModelError(f"{name}: link length must be a number >= 0, got {link_length}")
         rt = np.asarray(rest_translate, dtype=np.float64)
         ro = np.asarray(rest_orient, dtype=np.float64)
         ro = ro / np.linalg.norm(ro)

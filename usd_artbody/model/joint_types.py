@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from usd_artbody.errors import CommandError, LimitError
+from usd_artbody.errors import LimitError, ModelError
 from usd_artbody.kinematics.rotations import (
     AXIS_INDEX,
     angle_about,
@@ -59,11 +59,11 @@ class Dof:
 def dofs_of(joint_type: str, axis: str = "X") -> tuple[Dof, ...]:
     """The degrees of freedom of a joint type, in value order."""
     if joint_type not in JOINT_TYPES:
-        raise CommandError(
+        raise ModelError(
             f"unknown joint type {joint_type!r} (expected one of {', '.join(JOINT_TYPES)})"
         )
     if axis not in AXIS_INDEX:
-        raise CommandError(f"unknown axis {axis!r} (expected X, Y or Z)")
+        raise ModelError(f"unknown axis {axis!r} (expected X, Y or Z)")
     rot3 = tuple(Dof(f"rot{a}", True, a) for a in "XYZ")
     trans3 = tuple(Dof(f"trans{a}", False, a) for a in "XYZ")
     table = {
@@ -96,7 +96,7 @@ def dof_motion(
     values = np.asarray(values, dtype=np.float64)
     n = dof_count(joint_type)
     if values.shape[-1:] != (n,):
-        raise CommandError(f"a {joint_type} joint takes {n} value(s), got {values.shape[-1]}")
+        raise ModelError(f"a {joint_type} joint takes {n} value(s), got {values.shape[-1]}")
     lead = values.shape[:-1]
     q = quat_identity(lead)
     t = np.zeros((*lead, 3))
@@ -233,16 +233,16 @@ def check_limits(
     if lo.size == 0 and hi.size == 0:
         return lo, hi
     if lo.size != n or hi.size != n:
-        raise CommandError(
+        raise ModelError(
             f"{what}: a {joint_type} joint needs {n} limit pair(s), got {lo.size} min / "
             f"{hi.size} max"
         )
     if np.any(~np.isfinite(lo) & ~np.isinf(lo)) or np.any(np.isnan(hi)):
-        raise CommandError(f"{what}: limits must be numbers")
+        raise ModelError(f"{what}: limits must be numbers")
     bad = np.nonzero(lo > hi)[0]
     if bad.size:
         d = dofs_of(joint_type, axis)[bad[0]].name
-        raise CommandError(f"{what}: limit min {lo[bad[0]]:g} > max {hi[bad[0]]:g} for {d}")
+        raise ModelError(f"{what}: limit min {lo[bad[0]]:g} > max {hi[bad[0]]:g} for {d}")
     return lo, hi
 
 
@@ -258,7 +258,7 @@ def apply_limits(
     when any lies outside (mode ``"raise"``). Empty limits leave values as they are."""
     values = np.asarray(values, dtype=np.float64)
     if np.any(~np.isfinite(values)):
-        raise CommandError(f"{what}: pose values must be finite numbers")
+        raise ModelError(f"{what}: pose values must be finite numbers")
     if lo.size == 0:
         return values
     if mode == "raise":
@@ -273,7 +273,7 @@ def apply_limits(
             )
         return values
     if mode != "clamp":
-        raise CommandError(f"unknown limit mode {mode!r} (clamp or raise)")
+        raise ModelError(f"unknown limit mode {mode!r} (clamp or raise)")
     return np.clip(values, lo, hi)
 
 

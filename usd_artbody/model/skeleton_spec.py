@@ -1,5 +1,7 @@
-"""Skeleton descriptions as text: the ``artbody-skeleton`` JSON format, templates, and
-building a body on a stage from one.
+"""Skeleton descriptions as data: the ``artbody-skeleton`` JSON format (parse, validate,
+serialise), the built-in templates, and rest frames computed from a description. Pure data: no
+stage is touched here; :mod:`usd_artbody.model.body_build` builds a body from a spec and
+describes a body as one.
 
 Format (JSON, one object)::
 
@@ -37,14 +39,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pxr import Usd
 
-from usd_artbody.errors import ArtBodyError, InputError
+from usd_artbody.errors import InputError, ModelError
 from usd_artbody.kinematics.rotations import (
     matrix_to_quat,
-    quat_conj,
     quat_mul,
-    quat_rotate,
     up_axis_turn,
 )
 from usd_artbody.model import joint_types as jt
@@ -214,7 +213,7 @@ def _vec(value: Any, n: int, where: str) -> tuple[float, ...]:
         or len(value) != n
         or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)
     ):
-        raise ArtBodyError(f"{where}: expected a list of {n} finite numbers, got {value!r}")
+        raise ModelError(f"{where}: expected a list of {n} finite numbers, got {value!r}")
     return tuple(float(v) for v in value)
 
 
@@ -238,7 +237,7 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
         raise fail(f"metersPerUnit must be a positive number, got {mpu!r}")
     try:
         fwd = _vec(data.get("forward", [0, 0, 1]), 3, "forward")
-    except ArtBodyError as e:
+    except ModelError as e:
         raise fail(str(e)) from None
     raw = data.get("joints")
     if not isinstance(raw, list) or not raw:
@@ -278,25 +277,23 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
         try:
             dofs = jt.dofs_of(jtype, axis)
             if order not in S.ROTATION_ORDERS:
-                raise ArtBodyError(f"unknown rotationOrder {order!r}")
+                raise ModelError(f"unknown rotationOrder {order!r}")
             pos = _vec(item.get("position"), 3, "position")
             tail = _vec(item["tail"], 3, "tail") if "tail" in item else None
             orient = _vec(item["orient"], 4, "orient") if "orient" in item else None
             if orient is not None and np.linalg.norm(orient) < 1e-9:
-                raise ArtBodyError("orient must not be zero")
+                raise ModelError("orient must not be zero")
             link = item.get("linkLength")
             if link is not None and (not isinstance(link, (int, float)) or link < 0):
-                raise ArtBodyError(f"linkLength must be a number >= 0, got {link!r}")
+                raise ModelError(f"linkLength must be a number >= 0, got {link!r}")
             limits = None
             if item.get("limits") is not None:
                 lim = item["limits"]
                 if not isinstance(lim, list) or len(lim) != len(dofs):
-                    raise ArtBodyError(
-                        f"a {jtype} joint needs {len(dofs)} [min, max] limit pair(s)"
-                    )
+                    raise ModelError(f"a {jtype} joint needs {len(dofs)} [min, max] limit pair(s)")
                 limits = [_vec(p, 2, "limits") for p in lim]
                 jt.check_limits(jtype, [a for a, _ in limits], [b for _, b in limits], jname, axis)
-        except ArtBodyError as e:
+        except ModelError as e:
             raise fail(str(e), node) from None
         spec.joints.append(
             JointSpec(
@@ -337,93 +334,9 @@ def load_skeleton_file(path: str | Path) -> SkeletonSpec:
 def load_template(name: str) -> SkeletonSpec:
     """A built-in skeleton: ``human20`` (the paper's 20-joint human) or ``quadruped``."""
     if name not in TEMPLATES:
-        raise ArtBodyError(f"unknown template {name!r} (expected one of {', '.join(TEMPLATES)})")
+        raise ModelError(f"unknown template {name!r} (expected one of {', '.join(TEMPLATES)})")
     text = resources.files("usd_artbody.templates").joinpath(f"{name}.json").read_text()
     return from_json(json.loads(text), f"template {name}")
-
-
-def build_body(stage: Usd.Stage, spec: SkeletonSpec, name: str | None = None):  # -> Body
-    """Author a body with *spec*'s joints on *stage* (its edit layer) and return the Body.
-
-    Joint ids are 1..n in the spec's order. *spec* must be valid (as :func:`from_json` makes it).
-    """
-    from usd_artbody.model.body import Body
-
-    body = Body.create(
-        stage, name or spec.name, up_axis=spec.up_axis, meters_per_unit=spec.meters_per_unit
-    )
-    author_skeleton(body, spec)
-    return body
-
-
-def author_skeleton(body: Any, spec: SkeletonSpec) -> None:
-    """Author *spec*'s joints in *body*, which has none yet, on the stage's edit layer (positions
-    as the spec gives them: see :meth:`SkeletonSpec.converted` for other units)."""
-    from pxr import Sdf
-
-    from usd_artbody.model.body import author_joint
-    from usd_artbody.stage.authoring import set_attr
-
-    pos, orient, length = spec.rest_frames()
-    index = {j.name: i for i, j in enumerate(spec.joints)}
-    paths: list[Sdf.Path] = []
-    layer = body.layer
-    with Sdf.ChangeBlock():
-        for i, j in enumerate(spec.joints):
-            if j.parent is None:
-                pq, pp, ppath = np.array([1.0, 0, 0, 0]), np.zeros(3), body.path
-            else:
-                k = index[j.parent]
-                pq, pp, ppath = orient[k], pos[k], paths[k]
-            paths.append(ppath.AppendChild(j.name))
-            inv = quat_conj(pq)
-            ro = quat_mul(inv, orient[i])
-            lo, hi = ([a for a, _ in j.limits], [b for _, b in j.limits]) if j.limits else ([], [])
-            author_joint(
-                layer,
-                paths[i],
-                i + 1,
-                j.type,
-                j.axis,
-                j.rotation_order,
-                lo,
-                hi,
-                float(length[i]),
-                np.round(quat_rotate(inv, pos[i] - pp), 12) + 0.0,
-                ro / np.linalg.norm(ro),
-            )
-        set_attr(layer, body.path, S.NEXT_JOINT_ID, Sdf.ValueTypeNames.Int, len(spec.joints) + 1)
-
-
-def spec_from_body(body: Any, time: float | None = None) -> SkeletonSpec:
-    """Describe a body's skeleton at rest as a :class:`SkeletonSpec` (explicit orients)."""
-    from pxr import UsdGeom
-
-    from usd_artbody.kinematics.rig import Rig
-
-    rig = Rig.from_body(body)
-    world_q, world_t = rig.rest_body_space()
-    stage = body.stage
-    up = "Z" if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else "Y"
-    spec = SkeletonSpec(body.name, [], up, float(UsdGeom.GetStageMetersPerUnit(stage)))
-    for i in range(rig.count):
-        lo, hi = rig.limits_min[i], rig.limits_max[i]
-        p = rig.parents[i]
-        spec.joints.append(
-            JointSpec(
-                rig.names[i],
-                None if p < 0 else rig.names[p],
-                tuple(world_t[i].tolist()),
-                rig.types[i],
-                rig.axes[i],
-                rig.rotation_orders[i],
-                [(float(a), float(b)) for a, b in zip(lo, hi, strict=True)] or None,
-                None,
-                tuple(world_q[i].tolist()),
-                float(rig.link_lengths[i]),
-            )
-        )
-    return spec
 
 
 __all__ = [
@@ -432,9 +345,7 @@ __all__ = [
     "JointSpec",
     "SkeletonSpec",
     "aim_frame",
-    "build_body",
     "from_json",
     "load_skeleton_file",
     "load_template",
-    "spec_from_body",
 ]

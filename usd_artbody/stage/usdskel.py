@@ -425,7 +425,7 @@ def import_usdskel(src: Usd.Stage, dst: Usd.Stage, name: str | None = None) -> I
     for j in spec.joints:
         if j.tail is not None:
             j.tail = tuple((inv_world[:3, :3] @ np.asarray(j.tail) + inv_world[:3, 3]).tolist())
-    from usd_artbody.model.skeleton_spec import build_body
+    from usd_artbody.model.body_build import build_body
 
     body = build_body(dst, spec)
     layer = body.layer

@@ -287,7 +287,7 @@ class ArtBodyPlugin:
 
     def _export_skeleton(self, api: Any) -> None:
         from usd_artbody.model.body import Body
-        from usd_artbody.model.skeleton_spec import spec_from_body
+        from usd_artbody.model.body_build import spec_from_body
         from usd_artbody.stage.authoring import atomic_output
 
         path = self._ask_path(api, "Export Skeleton", self._beside(api, ".json"), "a .json file")
