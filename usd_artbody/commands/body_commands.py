@@ -6,6 +6,8 @@ when it runs, touches the specs it changes (for the journal) and writes through 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -14,11 +16,11 @@ from pxr import Gf, Sdf, UsdGeom, Vt
 
 from usd_artbody.animation.keys import read_keys, write_keys
 from usd_artbody.commands.registry import Param, Result, command
-from usd_artbody.errors import CommandError, StageError
-from usd_artbody.kinematics.rotations import euler_to_quat, quat_conj, quat_mul, quat_rotate
+from usd_artbody.errors import CommandError, JointNotFound, ModelError, StageError
+from usd_artbody.kinematics.rotations import euler_to_quat
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
-from usd_artbody.model.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quat_array, quatf
+from usd_artbody.model.body import ORIENT_OP, SCALE_OP, TRANSLATE_OP, Body, Joint, quatf
 from usd_artbody.model.body_build import build_body
 from usd_artbody.model.skeleton_spec import TEMPLATES, load_template
 from usd_artbody.stage.authoring import clear_time_samples, set_attr
@@ -262,32 +264,12 @@ def add_joint(ctx, parent, name, type, axis, rotation_order, at, offset, limits,
 def delete(ctx, joint) -> Result:
     body = _body(ctx)
     j = body.joint(joint)
-    ids = [j.id] + [d.id for d in _descendants(j)]
     path = j.path
     ctx.touch(path.GetParentPath())
     ctx.touch(path, deep=True)
-    parent_spec = ctx.layer.GetPrimAtPath(path.GetParentPath())
-    if parent_spec is None or path.name not in parent_spec.nameChildren:
-        raise CommandError(f"delete: {path} is not defined in the edit layer")
-    del parent_spec.nameChildren[path.name]
+    with _refusal("delete"):
+        ids = body.delete_joint(j)
     return Result(f"deleted {path} (ids {', '.join(f'#{i}' for i in ids)})", {"ids": ids})
-
-
-def _descendants(j: Joint) -> list[Joint]:
-    out: list[Joint] = []
-    stack = list(j.children)
-    while stack:
-        c = stack.pop(0)
-        out.append(c)
-        stack.extend(c.children)
-    return out
-
-
-def _move(ctx, src: Sdf.Path, dst: Sdf.Path) -> None:
-    edit = Sdf.BatchNamespaceEdit()
-    edit.Add(src, dst)
-    if not ctx.layer.GetPrimAtPath(src) or not ctx.layer.Apply(edit):
-        raise CommandError(f"cannot move {src} to {dst} in the edit layer")
 
 
 @command(
@@ -303,45 +285,16 @@ def _move(ctx, src: Sdf.Path, dst: Sdf.Path) -> None:
 def rename(ctx, joint, new_name) -> Result:
     body = _body(ctx)
     j = body.joint(joint)
-    if not Sdf.Path.IsValidIdentifier(str(new_name)):
-        raise CommandError(f"rename: {new_name!r} is not a valid joint name")
     if new_name == j.name:
         return Result(f"{j.path} is already called {new_name}")
-    if any(o.name == new_name for o in body.iter_joints()):
-        raise CommandError(f"rename: a joint named {new_name!r} already exists")
-    dst = j.path.GetParentPath().AppendChild(str(new_name))
-    if ctx.stage.GetPrimAtPath(dst):
-        raise CommandError(f"rename: a prim {dst} already exists")
     src, jid = j.path, j.id
     ctx.touch(src.GetParentPath())
     ctx.touch(src, deep=True)
-    ctx.touch(dst, deep=True)
-    _move(ctx, src, dst)
+    if Sdf.Path.IsValidIdentifier(str(new_name)):
+        ctx.touch(src.GetParentPath().AppendChild(str(new_name)), deep=True)
+    with _refusal("rename"):
+        dst = body.rename_joint(j, str(new_name)).path
     return Result(f"renamed #{jid} {src} -> {dst}", {"id": jid, "path": str(dst)})
-
-
-def _rebase_ops(ctx, path: Sdf.Path, old_q, old_t, new_q, new_t) -> None:
-    """Re-express a joint's authored translate/orient (default and samples) on a new rest."""
-    layer = ctx.layer
-    spec = layer.GetPrimAtPath(path)
-    rot = quat_mul(new_q, quat_conj(old_q))
-    tr = spec.attributes.get(TRANSLATE_OP)
-    ori = spec.attributes.get(ORIENT_OP)
-
-    def fix_t(v):
-        d = quat_rotate(quat_conj(old_q), np.array(v, dtype=np.float64) - old_t)
-        return Gf.Vec3d(*map(float, new_t + quat_rotate(new_q, d)))
-
-    def fix_q(v):
-        return quatf(quat_mul(rot, quat_array(v)))
-
-    for attr, fix in ((tr, fix_t), (ori, fix_q)):
-        if attr is None:
-            continue
-        if attr.default is not None:
-            attr.default = fix(attr.default)
-        for t in layer.ListTimeSamplesForPath(attr.path):
-            layer.SetTimeSample(attr.path, t, fix(layer.QueryTimeSample(attr.path, t)))
 
 
 @command(
@@ -362,47 +315,30 @@ def _rebase_ops(ctx, path: Sdf.Path, old_q, old_t, new_q, new_t) -> None:
 def reparent(ctx, joint, parent) -> Result:
     body = _body(ctx)
     j = body.joint(joint)
-    if str(parent) in ("/", str(body.path)):
-        new_parent_prim, new_parent = body.prim, None
-    else:
-        new_parent = body.joint(parent)
-        new_parent_prim = new_parent.prim
-        if new_parent == j or new_parent.path.HasPrefix(j.path):
-            raise CommandError(
-                f"reparent: {new_parent.name} (#{new_parent.id}) is {j.name} (#{j.id}) or "
-                "below it: that would make a cycle"
-            )
+    new_parent = None if str(parent) in ("/", str(body.path)) else body.joint(parent)
+    new_parent_prim = body.prim if new_parent is None else new_parent.prim
     if j.prim.GetParent() == new_parent_prim:
         return Result(f"{j.path} is already under {new_parent_prim.GetPath()}")
-    dst = new_parent_prim.GetPath().AppendChild(j.name)
-    if ctx.stage.GetPrimAtPath(dst):
-        raise CommandError(f"reparent: a prim {dst} already exists")
-    # Rest frames in body space, before the move.
-    from usd_artbody.kinematics.rig import Rig
-
-    rig = Rig.from_body(body)
-    rq, rt = rig.rest_body_space()
-    i = rig.paths.index(str(j.path))
-    if new_parent is None:
-        pq, pt = np.array([1.0, 0, 0, 0]), np.zeros(3)
-    else:
-        k = rig.paths.index(str(new_parent.path))
-        pq, pt = rq[k], rt[k]
-    new_rest_q = quat_mul(quat_conj(pq), rq[i])
-    new_rest_t = quat_rotate(quat_conj(pq), rt[i] - pt)
-    old_rest_q, old_rest_t = j.rest_orient, j.rest_translate
     src, jid = j.path, j.id
     ctx.touch(src.GetParentPath())
     ctx.touch(new_parent_prim.GetPath())
     ctx.touch(src, deep=True)
-    ctx.touch(dst, deep=True)
-    with Sdf.ChangeBlock():
-        _move(ctx, src, dst)
-        layer = ctx.layer
-        set_attr(layer, dst, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, new_rest_t)))
-        set_attr(layer, dst, S.REST_ORIENT, _VT.Quatf, quatf(new_rest_q))
-        _rebase_ops(ctx, dst, old_rest_q, old_rest_t, new_rest_q, new_rest_t)
+    ctx.touch(new_parent_prim.GetPath().AppendChild(j.name), deep=True)
+    with _refusal("reparent"):
+        dst = body.reparent_joint(j, new_parent).path
     return Result(f"moved #{jid} {src} -> {dst}", {"id": jid, "path": str(dst)})
+
+
+@contextmanager
+def _refusal(command_name: str) -> Iterator[None]:
+    """Translate the model's refusal of an edit into this command's error, its message
+    prefixed by the command's name (``rename: a joint named 'x' already exists``)."""
+    try:
+        yield
+    except JointNotFound:
+        raise
+    except ModelError as exc:
+        raise CommandError(f"{command_name}: {exc}") from exc
 
 
 # -- set properties ---------------------------------------------------------------------------

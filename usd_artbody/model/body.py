@@ -18,6 +18,13 @@ import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.errors import JointNotFound, ModelError, StageError
+from usd_artbody.kinematics.rotations import (
+    quat_conj,
+    quat_identity,
+    quat_mul,
+    quat_normalize,
+    quat_rotate,
+)
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import has_api, prepend_api_schema, prim_spec, set_attr
@@ -126,6 +133,29 @@ class Joint:
     def children(self) -> list[Joint]:
         return [Joint(c) for c in self.prim.GetChildren() if has_api(c, S.JOINT_API)]
 
+    def descendants(self) -> list[Joint]:
+        """Every joint below this one, breadth first."""
+        out: list[Joint] = []
+        level = self.children
+        while level:
+            out.extend(level)
+            level = [c for j in level for c in j.children]
+        return out
+
+    def rest_in_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joint's rest frame in body space: ``(orient (4,), position (3,))``, the rest
+        transforms composed from the top joint down."""
+        chain: list[Joint] = []
+        j: Joint | None = self
+        while j is not None:
+            chain.append(j)
+            j = j.parent
+        q, t = quat_identity(), np.zeros(3)
+        for link in reversed(chain):
+            t = t + quat_rotate(q, link.rest_translate)
+            q = quat_normalize(quat_mul(q, link.rest_orient))
+        return q, t
+
     def local_transform(
         self, time: Usd.TimeCode | float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -231,6 +261,36 @@ def author_joint(
     set_attr(layer, path, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, rest_translate)))
     set_attr(layer, path, S.REST_ORIENT, _VT.Quatf, quatf(rest_orient))
     write_local(layer, path, np.asarray(rest_orient), np.asarray(rest_translate))
+
+
+def _rebase_local(
+    layer: Sdf.Layer,
+    path: Sdf.Path,
+    old_q: np.ndarray,
+    old_t: np.ndarray,
+    new_q: np.ndarray,
+    new_t: np.ndarray,
+) -> None:
+    """Re-express a joint's authored translate/orient (default and time samples) on a new
+    rest ``(new_q, new_t)``, so its pose relative to rest is what it was on ``(old_q, old_t)``."""
+    spec = layer.GetPrimAtPath(path)
+    rot = quat_mul(new_q, quat_conj(old_q))
+
+    def fix_t(v: Gf.Vec3d) -> Gf.Vec3d:
+        d = quat_rotate(quat_conj(old_q), np.array(v, dtype=np.float64) - old_t)
+        return Gf.Vec3d(*map(float, new_t + quat_rotate(new_q, d)))
+
+    def fix_q(v: Gf.Quatf) -> Gf.Quatf:
+        return quatf(quat_mul(rot, quat_array(v)))
+
+    for name, fix in ((TRANSLATE_OP, fix_t), (ORIENT_OP, fix_q)):
+        attr = spec.attributes.get(name)
+        if attr is None:
+            continue
+        if attr.default is not None:
+            attr.default = fix(attr.default)
+        for t in layer.ListTimeSamplesForPath(attr.path):
+            layer.SetTimeSample(attr.path, t, fix(layer.QueryTimeSample(attr.path, t)))
 
 
 class Body:
@@ -455,6 +515,78 @@ class Body:
             )
             set_attr(layer, self.path, S.NEXT_JOINT_ID, _VT.Int, max(self.next_id, new_id + 1))
         return Joint(self.stage.GetPrimAtPath(path))
+
+    def rename_joint(self, joint: Joint | int | str, new_name: str) -> Joint:
+        """Rename a joint on the edit layer; its id, subtree, pose and keys stay. Refuses an
+        invalid name, a name another joint has, and a prim already at the new path."""
+        j = self.joint(joint)
+        if not isinstance(new_name, str) or not Sdf.Path.IsValidIdentifier(new_name):
+            raise ModelError(f"{new_name!r} is not a valid joint name")
+        if new_name == j.name:
+            return j
+        if any(o.name == new_name for o in self.iter_joints()):
+            raise ModelError(f"a joint named {new_name!r} already exists")
+        dst = j.path.GetParentPath().AppendChild(new_name)
+        if self.stage.GetPrimAtPath(dst):
+            raise ModelError(f"a prim {dst} already exists")
+        self._move(j.path, dst)
+        return Joint(self.stage.GetPrimAtPath(dst))
+
+    def reparent_joint(self, joint: Joint | int | str, parent: Joint | int | str | None) -> Joint:
+        """Move a joint and its subtree under *parent* (None: directly under the body),
+        keeping its rest place in body space and its id: the rest transform is re-expressed
+        in the new parent's frame, and its authored pose (default and time samples) with it.
+        Refuses a parent that is the joint or below it (a cycle) and a prim already at the
+        new path."""
+        j = self.joint(joint)
+        new_parent = None if parent is None else self.joint(parent)
+        if new_parent is not None and (new_parent == j or new_parent.path.HasPrefix(j.path)):
+            raise ModelError(
+                f"{new_parent.name} (#{new_parent.id}) is {j.name} (#{j.id}) or "
+                "below it: that would make a cycle"
+            )
+        parent_prim = self.prim if new_parent is None else new_parent.prim
+        if j.prim.GetParent() == parent_prim:
+            return j
+        dst = parent_prim.GetPath().AppendChild(j.name)
+        if self.stage.GetPrimAtPath(dst):
+            raise ModelError(f"a prim {dst} already exists")
+        rq, rt = j.rest_in_body()
+        if new_parent is None:
+            pq, pt = quat_identity(), np.zeros(3)
+        else:
+            pq, pt = new_parent.rest_in_body()
+        new_q = quat_mul(quat_conj(pq), rq)
+        new_t = quat_rotate(quat_conj(pq), rt - pt)
+        old_q, old_t = j.rest_orient, j.rest_translate
+        layer = self.layer
+        with Sdf.ChangeBlock():
+            self._move(j.path, dst)
+            set_attr(layer, dst, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, new_t)))
+            set_attr(layer, dst, S.REST_ORIENT, _VT.Quatf, quatf(new_q))
+            _rebase_local(layer, dst, old_q, old_t, new_q, new_t)
+        return Joint(self.stage.GetPrimAtPath(dst))
+
+    def delete_joint(self, joint: Joint | int | str) -> list[int]:
+        """Delete a joint and everything below it from the edit layer; returns the ids
+        removed (the joint's first, then its descendants', breadth first). Ids are never
+        reused: the body's next id stays. Refuses a joint not defined in the edit layer."""
+        j = self.joint(joint)
+        ids = [j.id] + [d.id for d in j.descendants()]
+        path = j.path
+        parent_spec = self.layer.GetPrimAtPath(path.GetParentPath())
+        if parent_spec is None or path.name not in parent_spec.nameChildren:
+            raise ModelError(f"{path} is not defined in the edit layer")
+        del parent_spec.nameChildren[path.name]
+        return ids
+
+    def _move(self, src: Sdf.Path, dst: Sdf.Path) -> None:
+        """Move a prim spec (and everything below it) on the edit layer."""
+        layer = self.layer
+        edit = Sdf.BatchNamespaceEdit()
+        edit.Add(src, dst)
+        if not layer.GetPrimAtPath(src) or not layer.Apply(edit):
+            raise ModelError(f"cannot move {src} to {dst} in the edit layer")
 
     def root_transform(self, time: float | None = None) -> np.ndarray:
         """The body prim's local-to-world 4x4 matrix (column-vector convention)."""
