@@ -535,8 +535,9 @@ def apply_motion(
     conv = quat_about(0, 90.0) if z_up else quat_identity()  # file's Y-up to the stage's Z-up
     src_of = {r: b for b, r in pairs.items()}
     root_pair = next(((b, r) for b, r in pairs.items() if bvh.joints[b].parent < 0), None)
+    root_scale = 1.0 if scale is None else float(scale)
     if root_pair is not None and scale is None:
-        scale = hip_height_scale(bvh, root_pair[0], rest_p, root_pair[1], up)
+        root_scale = hip_height_scale(bvh, root_pair[0], rest_p, root_pair[1], up)
     wq_s, wp_s = bvh.world_transforms()
     f = bvh.frame_count
     conv_f = np.broadcast_to(conv, (f, 4))
@@ -561,7 +562,7 @@ def apply_motion(
             q_loc = quat_mul(quat_conj(pq), want)
             t_loc = t_rest
             if root_pair is not None and b == root_pair[0]:
-                world_p = float(scale) * quat_rotate(conv_f, wp_s[:, b])
+                world_p = root_scale * quat_rotate(conv_f, wp_s[:, b])
                 t_loc = quat_rotate(quat_conj(pq), world_p - pp)
             vals = jt.dofs_from_local(
                 jtype, axis, order, rig.rest_translate[i], rig.rest_orient[i], q_loc, t_loc
@@ -594,7 +595,7 @@ def apply_motion(
         [(bvh.names[src_of[i]], rig.names[i]) for i in driven],
         f,
         times,
-        None if root_pair is None else float(scale),
+        None if root_pair is None else root_scale,
         clamped,
         unmatched,
     )

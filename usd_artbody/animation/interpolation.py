@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from usd_artbody.errors import ModelError
 from usd_artbody.kinematics.rotations import quat_conj, quat_mul, quat_normalize
@@ -29,7 +30,9 @@ class JointKeys:
     def __len__(self) -> int:
         return len(self.times)
 
-    def with_key(self, time: float, values: np.ndarray, interpolation: str = "linear"):
+    def with_key(
+        self, time: float, values: npt.ArrayLike, interpolation: str = "linear"
+    ) -> JointKeys:
         """A copy with a key at *time* (replacing one there)."""
         if interpolation not in INTERPOLATIONS:
             raise ModelError(f"unknown interpolation {interpolation!r} (linear, held or cubic)")
@@ -42,7 +45,7 @@ class JointKeys:
         order = np.argsort(times, kind="stable")
         return JointKeys(times[order], vals[order], [interp[i] for i in order])
 
-    def without_key(self, time: float):
+    def without_key(self, time: float) -> JointKeys:
         keep = np.abs(self.times - time) > 1e-9
         if keep.all():
             raise ModelError(f"no key at time {time:g}")
@@ -138,7 +141,9 @@ def evaluate(
     return out
 
 
-def linear_span(v0, v1, u, joint_type: str, axis: str, order: str) -> np.ndarray:
+def linear_span(
+    v0: npt.ArrayLike, v1: npt.ArrayLike, u: npt.ArrayLike, joint_type: str, axis: str, order: str
+) -> np.ndarray:
     """The linear span as USD interpolates samples: lerp of translations, slerp of the joint
     rotation (which is not linear in Euler angles)."""
     q0, t0 = jt.dof_motion(joint_type, axis, order, np.asarray(v0)[None])
@@ -154,7 +159,14 @@ def linear_span(v0, v1, u, joint_type: str, axis: str, order: str) -> np.ndarray
     return vals
 
 
-def usd_reproduces(v0, v1, joint_type: str, axis: str, order: str, limits=None) -> bool:
+def usd_reproduces(
+    v0: np.ndarray,
+    v1: np.ndarray,
+    joint_type: str,
+    axis: str,
+    order: str,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
+) -> bool:
     """Whether samples at the two keys alone make USD draw the linear span: the rotation
     between them must be under 180 degrees (slerp takes the short way), and (with *limits*)
     the slerp path must stay within the limits."""

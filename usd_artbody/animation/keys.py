@@ -61,7 +61,11 @@ def read_keys(joint: Joint) -> JointKeys:
 
 
 def sample_times(
-    keys: JointKeys, joint_type: str, axis: str, order: str, limits=None
+    keys: JointKeys,
+    joint_type: str,
+    axis: str,
+    order: str,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> np.ndarray:
     """The times to author: every key, plus every integer frame inside spans USD cannot draw
     from the two keys alone (or not within the limits)."""
@@ -137,6 +141,7 @@ def write_samples(
                     np.ascontiguousarray(orient[:, j][:, [1, 2, 3, 0]], dtype=np.float32)
                 )
             else:
+                assert translate is not None  # the plan has translate ops only with it
                 vals = Vt.Vec3dArray.FromNumpy(np.ascontiguousarray(translate[:, j], np.float64))
             collections.deque(
                 map(target.SetTimeSample, itertools.repeat(attr, len(tlist)), tlist, list(vals)),

@@ -91,7 +91,7 @@ def new_body(
     if waiting is not None:
         return _joints_into(ctx, waiting, template, from_file, name, bool(allow_outside))
 
-    usd = bool(from_file) and Path(from_file).suffix.lower() in USD_EXT
+    usd = from_file is not None and Path(from_file).suffix.lower() in USD_EXT
     spec = (
         None
         if usd
@@ -103,6 +103,7 @@ def new_body(
     )
     ctx.touch(Sdf.Path.absoluteRootPath)
     if spec is None:  # a body stage (its body is copied) or a UsdSkel stage (imported)
+        assert from_file is not None  # a template always gives a spec
         src_name = body_name_of(from_file, bool(allow_outside))
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(src_name), deep=True)
         body = body_on_stage(ctx.stage, from_file, allow_outside=bool(allow_outside))

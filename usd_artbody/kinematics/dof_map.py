@@ -13,6 +13,8 @@ translation axis, so that::
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from usd_artbody.kinematics.rotations import AXIS_INDEX, quat_to_matrix
@@ -34,7 +36,14 @@ for _a in range(3):
 class DofMap:
     """Per-joint slots mapping a flat DOF vector to local matrices; see the module docstring."""
 
-    def __init__(self, types, axes, orders, rest_translate, rest_orient) -> None:
+    def __init__(
+        self,
+        types: Sequence[str],
+        axes: Sequence[str],
+        orders: Sequence[str],
+        rest_translate: np.ndarray,
+        rest_orient: np.ndarray,
+    ) -> None:
         n = len(types)
         self.count = n
         rot_axis = np.zeros((n, 3), dtype=np.int64)

@@ -56,7 +56,7 @@ import weakref
 from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -184,6 +184,11 @@ def _joint_elements(jtype: str, axis: str, order: str, k: int) -> list[tuple[str
     return [("fixed", 0, -1)]
 
 
+def _point(point: np.ndarray | Sequence[float] | str) -> np.ndarray | str:
+    """An effector point as :class:`Effector` takes it: ``"end"``/``"origin"`` or an array."""
+    return point if isinstance(point, str) else np.asarray(point, dtype=np.float64)
+
+
 def _joint_index(rig: Rig, joint: int | str, what: str) -> int:
     if isinstance(joint, str):
         if joint in rig.names:
@@ -255,8 +260,8 @@ class IKSolver:
             paths.append(path)
         self.paths = paths
         moving = [[i for i in p if i not in self.pinned and off[i + 1] > off[i]] for p in paths]
-        for j, m in zip(self.joints, moving, strict=True):
-            if not m:
+        for j, movers in zip(self.joints, moving, strict=True):
+            if not movers:
                 raise ModelError(f"no joint can move effector joint {rig.names[j]!r}")
         moving_all = sorted(set().union(*map(set, moving)))
         needed: set[int] = set()
@@ -342,15 +347,15 @@ class IKSolver:
         )  # [e, k]: column k moves effector e
         # Gather indices into the flat frame buffer: each column's axis (a_k) and its
         # components permuted by 1 and 2, and its origin permuted by 1 and 2, for axis x (p - o).
-        ax = np.array([elem_axis[e] for e in col_elem], dtype=np.int64)
-        self._col_axis = ax
+        col_axis = np.array([elem_axis[e] for e in col_elem], dtype=np.int64)
+        self._col_axis = col_axis
         base = col_elem * 16
         i3 = np.arange(3)[:, None]
         self._gather = np.stack(
             [
-                base + 4 * i3 + ax,
-                base + 4 * ((i3 + 1) % 3) + ax,
-                base + 4 * ((i3 + 2) % 3) + ax,
+                base + 4 * i3 + col_axis,
+                base + 4 * ((i3 + 1) % 3) + col_axis,
+                base + 4 * ((i3 + 2) % 3) + col_axis,
                 base + 4 * ((i3 + 1) % 3) + 3,
                 base + 4 * ((i3 + 2) % 3) + 3,
             ]
@@ -380,11 +385,11 @@ class IKSolver:
             [sum(float(np.linalg.norm(rig.rest_translate[i])) for i in p[1:]) for p in paths]
         )
         slide = np.zeros(len(paths))
-        for e, p in enumerate(paths):
-            for i in p:
+        for e, chain in enumerate(paths):
+            for i in chain:
                 dofs = jt.dofs_of(rig.types[i], rig.axes[i])
-                for d, dof in zip(range(int(off[i]), int(off[i + 1])), dofs, strict=True):
-                    if not dof.rotational:
+                for d, dof_kind in zip(range(int(off[i]), int(off[i + 1])), dofs, strict=True):
+                    if not dof_kind.rotational:
                         slide[e] += max(abs(lo[d]), abs(hi[d]))
         self._reach_slide = slide
         # Chain bases: the root joint's origin (its slides at zero), constant during a solve.
@@ -553,9 +558,9 @@ class IKSolver:
             count = pos.shape[0]
             first = [Effector(j, pos[0, e], point=pts[e]) for e, j in enumerate(self.joints)]
         elif frames is not None:
-            frames = [list(f) for f in frames]
-            count = len(frames)
-            first = frames[0] if count else []
+            frame_lists = [list(f) for f in frames]
+            count = len(frame_lists)
+            first = frame_lists[0] if count else []
         else:
             raise ModelError("a trajectory needs frames or positions")
         out = np.empty((count, self.ndof))
@@ -572,7 +577,7 @@ class IKSolver:
                 if positions is not None:
                     prob.set_positions(pos[f])
                 else:
-                    prob.set_targets(frames[f])
+                    prob.set_targets(frame_lists[f])
             theta, st, _ = prob.run_dls(theta, max_iterations, kin=kin)
             kin = st.kin
             thetas[f] = theta
@@ -838,6 +843,7 @@ class _Problem:
             delta = step if delta is None else delta + step
             if lv + 1 < depth:
                 proj = proj - jl.T @ np.linalg.solve(a + eps * eye, jl)
+        assert delta is not None  # depth >= 1: at least one level ran
         return delta
 
     def _step(self, theta: np.ndarray, st: _State, mu: list[float], depth: int) -> np.ndarray:
@@ -996,6 +1002,7 @@ class _Problem:
             t = self.targets
             if lay.ori_idx.size:
                 fr = st.kin.frames
+                assert fr is not None  # frames are computed whenever orientations are targets
                 q = np.concatenate(
                     [q, (q[lay.ori_idx, None, :] + lb * np.swapaxes(fr, 1, 2)).reshape(-1, 3)]
                 )
@@ -1234,7 +1241,7 @@ def solve_trajectory(
     targets: np.ndarray | Sequence[Sequence[Effector]],
     *,
     joint: int | str | None = None,
-    point: np.ndarray | str = (0.0, 0.0, 0.0),
+    point: np.ndarray | Sequence[float] | str = (0.0, 0.0, 0.0),
     root: int | str | None = None,
     pinned: Iterable[int | str] = (),
     tolerance: float | None = None,
@@ -1265,7 +1272,7 @@ def solve_trajectory(
     np.ndarray
         Poses ``(F, ndof)`` (and the reached flags with *return_reached*).
     """
-    opts = {
+    opts: dict[str, Any] = {
         "tolerance": tolerance,
         "orientation_tolerance": orientation_tolerance,
         "max_iterations": max_iterations,
@@ -1278,7 +1285,7 @@ def solve_trajectory(
             raise ModelError(f"position targets must have shape (F, 3), got {targets.shape}")
         j = joint if isinstance(joint, str) else _joint_index(rig, joint, "effector joint")
         solver = _solver_for(rig, (j,), root, pinned)
-        values, ok = solver.trajectory(values0, positions=targets, points=[point], **opts)
+        values, ok = solver.trajectory(values0, positions=targets, points=[_point(point)], **opts)
     else:
         frames = [_effector_list(f) for f in targets]
         if not frames:

@@ -9,6 +9,7 @@ and *world* (the stage's world space, through the body prim's local-to-world mat
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pxr import Usd
@@ -17,6 +18,9 @@ from usd_artbody.kinematics import fk
 from usd_artbody.kinematics.dof_map import DofMap, jump_pointers, propagate_jumping
 from usd_artbody.kinematics.rotations import quat_normalize, rigid_matrix
 from usd_artbody.model import joint_types as jt
+
+if TYPE_CHECKING:  # for annotations only: the rig reads a Body it is handed
+    from usd_artbody.model.body import Body
 
 
 @dataclass
@@ -41,7 +45,7 @@ class Rig:
 
     # -- compiling -----------------------------------------------------------------------------
     @classmethod
-    def from_body(cls, body, time: float | None = None) -> Rig:  # body: usd_artbody.Body
+    def from_body(cls, body: Body, time: float | None = None) -> Rig:
         """Compile the snapshot of *body*; *time* picks the root transform's sample."""
         joints = body.joints()
         index = {j.path: i for i, j in enumerate(joints)}
@@ -201,7 +205,7 @@ class Rig:
         return wq[:, :, 0].T.copy(), wt[:, :, 0].T.copy()
 
 
-def read_local(body, rig: Rig, time: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def read_local(body: Body, rig: Rig, time: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The authored local transforms ``(n, 4)``, ``(n, 3)`` of *rig*'s joints at *time*."""
     stage = body.stage
     q = np.empty((rig.count, 4))

@@ -13,13 +13,14 @@ Conventions, used throughout the package:
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 AXIS_INDEX = {"X": 0, "Y": 1, "Z": 2}
 
 
 def quat_identity(shape: tuple[int, ...] = (), dtype: type = np.float64) -> np.ndarray:
     """Identity quaternions of the given leading shape."""
-    q = np.zeros((*shape, 4), dtype=dtype)
+    q: np.ndarray = np.zeros((*shape, 4), dtype=dtype)
     q[..., 0] = 1.0
     return q
 
@@ -70,7 +71,7 @@ def quat_from_axis_angle(axis: np.ndarray, degrees: np.ndarray) -> np.ndarray:
     return np.concatenate([np.cos(half)[..., None], axis * s], axis=-1)
 
 
-def quat_about(axis_index: int, degrees: np.ndarray) -> np.ndarray:
+def quat_about(axis_index: int, degrees: npt.ArrayLike) -> np.ndarray:
     """Quaternions rotating by *degrees* about coordinate axis 0 (X), 1 (Y) or 2 (Z)."""
     half = np.radians(np.asarray(degrees, dtype=np.float64)) * 0.5
     q = np.zeros((*half.shape, 4))

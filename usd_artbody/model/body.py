@@ -13,8 +13,10 @@ target layer (see :mod:`usd_artbody.stage.authoring`).
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.errors import JointNotFound, ModelError, StageError
@@ -35,7 +37,7 @@ SCALE_OP = "xformOp:scale"
 _VT = Sdf.ValueTypeNames
 
 
-def quatf(q: Sequence[float]) -> Gf.Quatf:
+def quatf(q: Sequence[float] | np.ndarray) -> Gf.Quatf:
     """A Gf.Quatf from (w, x, y, z)."""
     return Gf.Quatf(float(q[0]), float(q[1]), float(q[2]), float(q[3]))
 
@@ -70,7 +72,7 @@ class Joint:
     def __hash__(self) -> int:
         return hash(self.prim.GetPath())
 
-    def _get(self, name: str, fallback: object = None, time: Usd.TimeCode | None = None) -> object:
+    def _get(self, name: str, fallback: Any = None, time: Usd.TimeCode | None = None) -> Any:
         attr = self.prim.GetAttribute(name)
         if not attr:
             return fallback
@@ -181,7 +183,7 @@ class Joint:
             self.limits,
         )
 
-    def checked_values(self, values, limit_mode: str = "clamp") -> np.ndarray:
+    def checked_values(self, values: npt.ArrayLike, limit_mode: str = "clamp") -> np.ndarray:
         """DOF values checked for count and brought within the limits (``"clamp"``) or
         refused outside them (``"raise"``)."""
         names = tuple(d.name for d in self.dofs)
@@ -242,11 +244,11 @@ def author_joint(
     joint_type: str,
     axis: str,
     rotation_order: str,
-    limits_min: Sequence[float],
-    limits_max: Sequence[float],
+    limits_min: Sequence[float] | np.ndarray,
+    limits_max: Sequence[float] | np.ndarray,
     link_length: float,
-    rest_translate: Sequence[float],
-    rest_orient: Sequence[float],
+    rest_translate: Sequence[float] | np.ndarray,
+    rest_orient: Sequence[float] | np.ndarray,
 ) -> None:
     """Author the specs of one joint prim at rest (no checks: callers validate)."""
     spec = prim_spec(layer, path, "Xform")
@@ -484,7 +486,7 @@ class Body:
         rest_translate: Sequence[float] = (0.0, 0.0, 0.0),
         rest_orient: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
         link_length: float = 0.0,
-        limits: tuple[Sequence[float], Sequence[float]] | None = None,
+        limits: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
         joint_id: int | None = None,
     ) -> Joint:
         """Author a new joint under *parent* (None: directly under the body) and return it.
@@ -497,7 +499,9 @@ class Body:
             raise ModelError(f"unknown rotation order {rotation_order!r}")
         if any(j.name == name for j in self.iter_joints()):
             raise ModelError(f"{self._where()}: a joint named {name!r} already exists")
-        lo, hi = jt.check_limits(joint_type, *(limits or ([], [])), what=name, axis=axis)
+        lo_in: npt.ArrayLike = [] if limits is None else limits[0]
+        hi_in: npt.ArrayLike = [] if limits is None else limits[1]
+        lo, hi = jt.check_limits(joint_type, lo_in, hi_in, what=name, axis=axis)
         parent_path = self.joint(parent).path if parent is not None else self.path
         path = parent_path.AppendChild(name)
         if self.stage.GetPrimAtPath(path):

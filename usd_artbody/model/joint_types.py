@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from usd_artbody.errors import LimitError, ModelError
 from usd_artbody.kinematics.rotations import (
@@ -118,7 +119,9 @@ def dof_motion(
     return q, t
 
 
-def _euler_within(e: np.ndarray, order: str, lo: np.ndarray | None, hi: np.ndarray | None):
+def _euler_within(
+    e: np.ndarray, order: str, lo: np.ndarray | None, hi: np.ndarray | None
+) -> np.ndarray:
     """Of the two Euler triples of a rotation, the one inside the limits (or nearer them).
 
     ``(a, b, c)`` and ``(a + 180, 180 - b, c + 180)`` (axes in the order of application) are
@@ -174,7 +177,7 @@ def motion_to_dofs(
         return _euler_within(quat_to_euler(q_dof, order), order, lo, hi)
     if joint_type == "free":
         rot = quat_to_euler(q_dof, order)
-        if lo is not None:
+        if lo is not None and hi is not None:
             rot = _euler_within(rot, order, lo[3:], hi[3:])
         return np.concatenate([t_dof, rot], axis=-1)
     return np.zeros((*q_dof.shape[:-1], 0))
@@ -223,7 +226,7 @@ def dofs_from_local(
 
 
 def check_limits(
-    joint_type: str, lo: np.ndarray, hi: np.ndarray, what: str = "joint", axis: str = "X"
+    joint_type: str, lo: npt.ArrayLike, hi: npt.ArrayLike, what: str = "joint", axis: str = "X"
 ) -> tuple[np.ndarray, np.ndarray]:
     """Validate per-DOF limits (empty = unlimited); returns them as float arrays. *axis*
     names the DOFs in messages (an elbow about Y has rotY, not rotX)."""

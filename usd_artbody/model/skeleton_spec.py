@@ -36,7 +36,7 @@ import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -125,8 +125,9 @@ class SkeletonSpec:
         turn = up_axis_turn(self.up_axis, up_axis)
         q_turn = matrix_to_quat(turn)
 
-        def place(v):
-            return None if v is None else tuple(float(x) for x in turn @ np.asarray(v) * k)
+        def place(v: tuple[float, float, float]) -> tuple[float, float, float]:
+            x, y, z = turn @ np.asarray(v, dtype=np.float64) * k
+            return float(x), float(y), float(z)
 
         joints = []
         for j in self.joints:
@@ -139,7 +140,8 @@ class SkeletonSpec:
                 ]
             orient = None
             if j.orient is not None:
-                orient = tuple(float(x) for x in quat_mul(q_turn, np.asarray(j.orient)))
+                qw, qx, qy, qz = quat_mul(q_turn, np.asarray(j.orient, dtype=np.float64))
+                orient = (float(qw), float(qx), float(qy), float(qz))
             joints.append(
                 JointSpec(
                     j.name,
@@ -149,12 +151,13 @@ class SkeletonSpec:
                     j.axis,
                     j.rotation_order,
                     limits,
-                    place(j.tail),
+                    None if j.tail is None else place(j.tail),
                     orient,
                     None if j.link_length is None else j.link_length * k,
                 )
             )
-        forward = tuple(float(x) for x in turn @ np.asarray(self.forward))
+        fx, fy, fz = turn @ np.asarray(self.forward, dtype=np.float64)
+        forward = (float(fx), float(fy), float(fz))
         return SkeletonSpec(self.name, joints, up_axis, float(meters_per_unit), forward)
 
     # -- JSON ----------------------------------------------------------------------------------
@@ -207,7 +210,14 @@ def aim_frame(direction: np.ndarray, forward: np.ndarray, up: np.ndarray) -> np.
     return matrix_to_quat(np.stack([x, y, z], axis=1))
 
 
+@overload
+def _vec(value: Any, n: Literal[2], where: str) -> tuple[float, float]: ...
+@overload
+def _vec(value: Any, n: Literal[3], where: str) -> tuple[float, float, float]: ...
+@overload
+def _vec(value: Any, n: Literal[4], where: str) -> tuple[float, float, float, float]: ...
 def _vec(value: Any, n: int, where: str) -> tuple[float, ...]:
+    """*value* as a tuple of *n* finite floats, else a ModelError naming *where*."""
     if (
         not isinstance(value, (list, tuple))
         or len(value) != n
@@ -242,7 +252,7 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
     raw = data.get("joints")
     if not isinstance(raw, list) or not raw:
         raise fail("'joints' must be a non-empty list")
-    spec = SkeletonSpec(str(name), [], up, float(mpu), fwd)  # type: ignore[arg-type]
+    spec = SkeletonSpec(str(name), [], up, float(mpu), fwd)
     seen: set[str] = set()
     for k, item in enumerate(raw):
         node = f"joints[{k}]"
@@ -305,7 +315,7 @@ def from_json(data: Any, source: str = "<skeleton>") -> SkeletonSpec:
                 order,
                 limits,
                 tail,
-                orient,  # type: ignore[arg-type]
+                orient,
                 None if link is None else float(link),
             )
         )
