@@ -10,8 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import ModelError
 from usd_artbody.kinematics.rotations import quat_conj, quat_mul, quat_normalize
 from usd_artbody.model import joint_types as jt
 
@@ -29,10 +30,12 @@ class JointKeys:
     def __len__(self) -> int:
         return len(self.times)
 
-    def with_key(self, time: float, values: np.ndarray, interpolation: str = "linear"):
+    def with_key(
+        self, time: float, values: npt.ArrayLike, interpolation: str = "linear"
+    ) -> JointKeys:
         """A copy with a key at *time* (replacing one there)."""
         if interpolation not in INTERPOLATIONS:
-            raise CommandError(f"unknown interpolation {interpolation!r} (linear, held or cubic)")
+            raise ModelError(f"unknown interpolation {interpolation!r} (linear, held or cubic)")
         values = np.asarray(values, dtype=np.float64).reshape(1, -1)
         keep = np.abs(self.times - time) > 1e-9
         times = np.concatenate([self.times[keep], [float(time)]])
@@ -42,10 +45,10 @@ class JointKeys:
         order = np.argsort(times, kind="stable")
         return JointKeys(times[order], vals[order], [interp[i] for i in order])
 
-    def without_key(self, time: float):
+    def without_key(self, time: float) -> JointKeys:
         keep = np.abs(self.times - time) > 1e-9
         if keep.all():
-            raise CommandError(f"no key at time {time:g}")
+            raise ModelError(f"no key at time {time:g}")
         return JointKeys(
             self.times[keep],
             self.values[keep],
@@ -138,7 +141,9 @@ def evaluate(
     return out
 
 
-def linear_span(v0, v1, u, joint_type: str, axis: str, order: str) -> np.ndarray:
+def linear_span(
+    v0: npt.ArrayLike, v1: npt.ArrayLike, u: npt.ArrayLike, joint_type: str, axis: str, order: str
+) -> np.ndarray:
     """The linear span as USD interpolates samples: lerp of translations, slerp of the joint
     rotation (which is not linear in Euler angles)."""
     q0, t0 = jt.dof_motion(joint_type, axis, order, np.asarray(v0)[None])
@@ -154,7 +159,14 @@ def linear_span(v0, v1, u, joint_type: str, axis: str, order: str) -> np.ndarray
     return vals
 
 
-def usd_reproduces(v0, v1, joint_type: str, axis: str, order: str, limits=None) -> bool:
+def usd_reproduces(
+    v0: np.ndarray,
+    v1: np.ndarray,
+    joint_type: str,
+    axis: str,
+    order: str,
+    limits: tuple[np.ndarray, np.ndarray] | None = None,
+) -> bool:
     """Whether samples at the two keys alone make USD draw the linear span: the rotation
     between them must be under 180 degrees (slerp takes the short way), and (with *limits*)
     the slerp path must stay within the limits."""

@@ -15,7 +15,8 @@ from pxr import Sdf, Usd
 from usd_artbody.errors import InputError
 from usd_artbody.formats import table
 from usd_artbody.model.body import Body
-from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec, build_body
+from usd_artbody.model.body_build import build_body
+from usd_artbody.model.skeleton_spec import TEMPLATES, SkeletonSpec
 from usd_artbody.model.skeleton_spec import load_template as _template
 
 USD_EXT = table.USD_EXTENSIONS

@@ -13,11 +13,20 @@ target layer (see :mod:`usd_artbody.stage.authoring`).
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, Vt
 
-from usd_artbody.errors import CommandError, JointNotFound, StageError
+from usd_artbody.errors import JointNotFound, ModelError, StageError
+from usd_artbody.kinematics.rotations import (
+    quat_conj,
+    quat_identity,
+    quat_mul,
+    quat_normalize,
+    quat_rotate,
+)
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import has_api, prepend_api_schema, prim_spec, set_attr
@@ -28,7 +37,7 @@ SCALE_OP = "xformOp:scale"
 _VT = Sdf.ValueTypeNames
 
 
-def quatf(q: Sequence[float]) -> Gf.Quatf:
+def quatf(q: Sequence[float] | np.ndarray) -> Gf.Quatf:
     """A Gf.Quatf from (w, x, y, z)."""
     return Gf.Quatf(float(q[0]), float(q[1]), float(q[2]), float(q[3]))
 
@@ -43,7 +52,7 @@ def quat_array(q: Gf.Quatf | Gf.Quatd | None) -> np.ndarray:
 
 def _check_name(name: str) -> None:
     if not isinstance(name, str) or not Sdf.Path.IsValidIdentifier(name):
-        raise CommandError(
+        raise ModelError(
             f"{name!r} is not a valid joint name (letters, digits and _, not starting with a digit)"
         )
 
@@ -63,7 +72,7 @@ class Joint:
     def __hash__(self) -> int:
         return hash(self.prim.GetPath())
 
-    def _get(self, name: str, fallback: object = None, time: Usd.TimeCode | None = None) -> object:
+    def _get(self, name: str, fallback: Any = None, time: Usd.TimeCode | None = None) -> Any:
         attr = self.prim.GetAttribute(name)
         if not attr:
             return fallback
@@ -126,6 +135,29 @@ class Joint:
     def children(self) -> list[Joint]:
         return [Joint(c) for c in self.prim.GetChildren() if has_api(c, S.JOINT_API)]
 
+    def descendants(self) -> list[Joint]:
+        """Every joint below this one, breadth first."""
+        out: list[Joint] = []
+        level = self.children
+        while level:
+            out.extend(level)
+            level = [c for j in level for c in j.children]
+        return out
+
+    def rest_in_body(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joint's rest frame in body space: ``(orient (4,), position (3,))``, the rest
+        transforms composed from the top joint down."""
+        chain: list[Joint] = []
+        j: Joint | None = self
+        while j is not None:
+            chain.append(j)
+            j = j.parent
+        q, t = quat_identity(), np.zeros(3)
+        for link in reversed(chain):
+            t = t + quat_rotate(q, link.rest_translate)
+            q = quat_normalize(quat_mul(q, link.rest_orient))
+        return q, t
+
     def local_transform(
         self, time: Usd.TimeCode | float | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -151,13 +183,13 @@ class Joint:
             self.limits,
         )
 
-    def checked_values(self, values, limit_mode: str = "clamp") -> np.ndarray:
+    def checked_values(self, values: npt.ArrayLike, limit_mode: str = "clamp") -> np.ndarray:
         """DOF values checked for count and brought within the limits (``"clamp"``) or
         refused outside them (``"raise"``)."""
         names = tuple(d.name for d in self.dofs)
         v = np.asarray(values, dtype=np.float64).reshape(-1)
         if v.size != len(names):
-            raise CommandError(
+            raise ModelError(
                 f"joint {self.name} (#{self.id}) is {self.joint_type}: it takes {len(names)} "
                 f"value(s) ({' '.join(names) or 'none'}), got {v.size}"
             )
@@ -212,11 +244,11 @@ def author_joint(
     joint_type: str,
     axis: str,
     rotation_order: str,
-    limits_min: Sequence[float],
-    limits_max: Sequence[float],
+    limits_min: Sequence[float] | np.ndarray,
+    limits_max: Sequence[float] | np.ndarray,
     link_length: float,
-    rest_translate: Sequence[float],
-    rest_orient: Sequence[float],
+    rest_translate: Sequence[float] | np.ndarray,
+    rest_orient: Sequence[float] | np.ndarray,
 ) -> None:
     """Author the specs of one joint prim at rest (no checks: callers validate)."""
     spec = prim_spec(layer, path, "Xform")
@@ -231,6 +263,36 @@ def author_joint(
     set_attr(layer, path, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, rest_translate)))
     set_attr(layer, path, S.REST_ORIENT, _VT.Quatf, quatf(rest_orient))
     write_local(layer, path, np.asarray(rest_orient), np.asarray(rest_translate))
+
+
+def _rebase_local(
+    layer: Sdf.Layer,
+    path: Sdf.Path,
+    old_q: np.ndarray,
+    old_t: np.ndarray,
+    new_q: np.ndarray,
+    new_t: np.ndarray,
+) -> None:
+    """Re-express a joint's authored translate/orient (default and time samples) on a new
+    rest ``(new_q, new_t)``, so its pose relative to rest is what it was on ``(old_q, old_t)``."""
+    spec = layer.GetPrimAtPath(path)
+    rot = quat_mul(new_q, quat_conj(old_q))
+
+    def fix_t(v: Gf.Vec3d) -> Gf.Vec3d:
+        d = quat_rotate(quat_conj(old_q), np.array(v, dtype=np.float64) - old_t)
+        return Gf.Vec3d(*map(float, new_t + quat_rotate(new_q, d)))
+
+    def fix_q(v: Gf.Quatf) -> Gf.Quatf:
+        return quatf(quat_mul(rot, quat_array(v)))
+
+    for name, fix in ((TRANSLATE_OP, fix_t), (ORIENT_OP, fix_q)):
+        attr = spec.attributes.get(name)
+        if attr is None:
+            continue
+        if attr.default is not None:
+            attr.default = fix(attr.default)
+        for t in layer.ListTimeSamplesForPath(attr.path):
+            layer.SetTimeSample(attr.path, t, fix(layer.QueryTimeSample(attr.path, t)))
 
 
 class Body:
@@ -280,7 +342,7 @@ class Body:
         layer = stage.GetEditTarget().GetLayer()
         path = Sdf.Path.absoluteRootPath.AppendChild(name)
         if stage.GetPrimAtPath(path):
-            raise CommandError(f"a prim {path} already exists")
+            raise ModelError(f"a prim {path} already exists")
         with Sdf.ChangeBlock():
             spec = prim_spec(layer, path, "Xform")
             spec.SetInfo("kind", Kind.Tokens.component)
@@ -424,7 +486,7 @@ class Body:
         rest_translate: Sequence[float] = (0.0, 0.0, 0.0),
         rest_orient: Sequence[float] = (1.0, 0.0, 0.0, 0.0),
         link_length: float = 0.0,
-        limits: tuple[Sequence[float], Sequence[float]] | None = None,
+        limits: tuple[npt.ArrayLike, npt.ArrayLike] | None = None,
         joint_id: int | None = None,
     ) -> Joint:
         """Author a new joint under *parent* (None: directly under the body) and return it.
@@ -434,17 +496,19 @@ class Body:
         _check_name(name)
         jt.dofs_of(joint_type, axis)
         if rotation_order not in S.ROTATION_ORDERS:
-            raise CommandError(f"unknown rotation order {rotation_order!r}")
+            raise ModelError(f"unknown rotation order {rotation_order!r}")
         if any(j.name == name for j in self.iter_joints()):
-            raise CommandError(f"{self._where()}: a joint named {name!r} already exists")
-        lo, hi = jt.check_limits(joint_type, *(limits or ([], [])), what=name, axis=axis)
+            raise ModelError(f"{self._where()}: a joint named {name!r} already exists")
+        lo_in: npt.ArrayLike = [] if limits is None else limits[0]
+        hi_in: npt.ArrayLike = [] if limits is None else limits[1]
+        lo, hi = jt.check_limits(joint_type, lo_in, hi_in, what=name, axis=axis)
         parent_path = self.joint(parent).path if parent is not None else self.path
         path = parent_path.AppendChild(name)
         if self.stage.GetPrimAtPath(path):
-            raise CommandError(f"{self._where()}: a prim {path} already exists")
+            raise ModelError(f"{self._where()}: a prim {path} already exists")
         new_id = self.next_id if joint_id is None else int(joint_id)
         if not np.isfinite(link_length) or link_length < 0:
-            raise CommandError(f"{name}: link length must be a number >= 0, got {link_length}")
+            raise ModelError(f"{name}: link length must be a number >= 0, got {link_length}")
         rt = np.asarray(rest_translate, dtype=np.float64)
         ro = np.asarray(rest_orient, dtype=np.float64)
         ro = ro / np.linalg.norm(ro)
@@ -455,6 +519,78 @@ class Body:
             )
             set_attr(layer, self.path, S.NEXT_JOINT_ID, _VT.Int, max(self.next_id, new_id + 1))
         return Joint(self.stage.GetPrimAtPath(path))
+
+    def rename_joint(self, joint: Joint | int | str, new_name: str) -> Joint:
+        """Rename a joint on the edit layer; its id, subtree, pose and keys stay. Refuses an
+        invalid name, a name another joint has, and a prim already at the new path."""
+        j = self.joint(joint)
+        if not isinstance(new_name, str) or not Sdf.Path.IsValidIdentifier(new_name):
+            raise ModelError(f"{new_name!r} is not a valid joint name")
+        if new_name == j.name:
+            return j
+        if any(o.name == new_name for o in self.iter_joints()):
+            raise ModelError(f"a joint named {new_name!r} already exists")
+        dst = j.path.GetParentPath().AppendChild(new_name)
+        if self.stage.GetPrimAtPath(dst):
+            raise ModelError(f"a prim {dst} already exists")
+        self._move(j.path, dst)
+        return Joint(self.stage.GetPrimAtPath(dst))
+
+    def reparent_joint(self, joint: Joint | int | str, parent: Joint | int | str | None) -> Joint:
+        """Move a joint and its subtree under *parent* (None: directly under the body),
+        keeping its rest place in body space and its id: the rest transform is re-expressed
+        in the new parent's frame, and its authored pose (default and time samples) with it.
+        Refuses a parent that is the joint or below it (a cycle) and a prim already at the
+        new path."""
+        j = self.joint(joint)
+        new_parent = None if parent is None else self.joint(parent)
+        if new_parent is not None and (new_parent == j or new_parent.path.HasPrefix(j.path)):
+            raise ModelError(
+                f"{new_parent.name} (#{new_parent.id}) is {j.name} (#{j.id}) or "
+                "below it: that would make a cycle"
+            )
+        parent_prim = self.prim if new_parent is None else new_parent.prim
+        if j.prim.GetParent() == parent_prim:
+            return j
+        dst = parent_prim.GetPath().AppendChild(j.name)
+        if self.stage.GetPrimAtPath(dst):
+            raise ModelError(f"a prim {dst} already exists")
+        rq, rt = j.rest_in_body()
+        if new_parent is None:
+            pq, pt = quat_identity(), np.zeros(3)
+        else:
+            pq, pt = new_parent.rest_in_body()
+        new_q = quat_mul(quat_conj(pq), rq)
+        new_t = quat_rotate(quat_conj(pq), rt - pt)
+        old_q, old_t = j.rest_orient, j.rest_translate
+        layer = self.layer
+        with Sdf.ChangeBlock():
+            self._move(j.path, dst)
+            set_attr(layer, dst, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, new_t)))
+            set_attr(layer, dst, S.REST_ORIENT, _VT.Quatf, quatf(new_q))
+            _rebase_local(layer, dst, old_q, old_t, new_q, new_t)
+        return Joint(self.stage.GetPrimAtPath(dst))
+
+    def delete_joint(self, joint: Joint | int | str) -> list[int]:
+        """Delete a joint and everything below it from the edit layer; returns the ids
+        removed (the joint's first, then its descendants', breadth first). Ids are never
+        reused: the body's next id stays. Refuses a joint not defined in the edit layer."""
+        j = self.joint(joint)
+        ids = [j.id] + [d.id for d in j.descendants()]
+        path = j.path
+        parent_spec = self.layer.GetPrimAtPath(path.GetParentPath())
+        if parent_spec is None or path.name not in parent_spec.nameChildren:
+            raise ModelError(f"{path} is not defined in the edit layer")
+        del parent_spec.nameChildren[path.name]
+        return ids
+
+    def _move(self, src: Sdf.Path, dst: Sdf.Path) -> None:
+        """Move a prim spec (and everything below it) on the edit layer."""
+        layer = self.layer
+        edit = Sdf.BatchNamespaceEdit()
+        edit.Add(src, dst)
+        if not layer.GetPrimAtPath(src) or not layer.Apply(edit):
+            raise ModelError(f"cannot move {src} to {dst} in the edit layer")
 
     def root_transform(self, time: float | None = None) -> np.ndarray:
         """The body prim's local-to-world 4x4 matrix (column-vector convention)."""
