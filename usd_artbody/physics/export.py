@@ -21,7 +21,8 @@ import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdPhysics, Vt
 
 from usd_artbody.errors import StageError
-from usd_artbody.formats.usd_meshes import implicit_shape
+from usd_artbody.formats.names import prim_names
+from usd_artbody.formats.usd.meshes import implicit_shape
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import matrix_to_quat, quat_mul
 from usd_artbody.model import schema as S
@@ -30,7 +31,6 @@ from usd_artbody.model.faceset import fan_triangles
 from usd_artbody.physics import mass_properties as mp
 from usd_artbody.physics.joint_mapping import AlignedDof, aligned_dofs, q_align, stacked_order
 from usd_artbody.stage.authoring import prepend_api_schema, prim_spec, save_layer, set_attr
-from usd_artbody.stage.mesh_authoring import unique_names
 
 WATER_DENSITY = 1000.0  # kg/m³
 DEFAULT_BODY_RADIUS_M = 0.03  # a joint without geometry: a water sphere of 3 cm radius
@@ -312,7 +312,7 @@ def _author_body(
         uniform=True,
     )
     parts, described = [], []
-    names = unique_names([p.name for p in pieces])
+    names = prim_names([p.name for p in pieces])
     for piece, name in zip(pieces, names, strict=True):
         tri = fan_triangles(piece.counts, piece.indices).astype(np.int64)
         size = float(np.ptp(piece.points, axis=0).max()) if len(piece.points) else 0.0
