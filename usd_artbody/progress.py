@@ -3,7 +3,9 @@
 Library code calls :func:`report` at the end of each step that can take a while on a big input
 (reading geometry, each pass of the binding, writing the pieces, saving); nothing is printed
 unless a front end installs a reporter. The ``artbody`` CLI does when standard error is a
-terminal, or with ``--progress`` (for logs); ``--no-progress`` silences it.
+terminal, or with ``--progress`` (for logs); ``--no-progress`` silences it. Its reporter holds
+the lines back until the work has taken over a second (:data:`QUIET_SECONDS`): quick commands
+print no progress at all, long ones every step, the early ones included.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import time
 from collections.abc import Callable, Iterator
 
 _reporter: Callable[[str], None] | None = None
+QUIET_SECONDS = 1.0
 
 
 def report(message: str) -> None:
@@ -22,13 +25,24 @@ def report(message: str) -> None:
         _reporter(message)
 
 
-def stderr_reporter(stream=None) -> Callable[[str], None]:
-    """A reporter printing ``[  1.2s] message`` lines, the time since it was made."""
+def stderr_reporter(stream=None, after: float = QUIET_SECONDS) -> Callable[[str], None]:
+    """A reporter printing ``[  1.2s] message`` lines, the time since it was made.
+
+    Lines reported in the first *after* seconds are held back; the first report after that
+    prints them (with their own times) and every later report prints at once.
+    """
     start = time.perf_counter()
+    held: list[str] = []
 
     def emit(message: str) -> None:
         out = stream or sys.stderr
-        print(f"[{time.perf_counter() - start:6.1f}s] {message}", file=out, flush=True)
+        now = time.perf_counter() - start
+        held.append(f"[{now:6.1f}s] {message}")
+        if now < after:
+            return
+        for line in held:
+            print(line, file=out, flush=True)
+        held.clear()
 
     return emit
 

@@ -405,6 +405,8 @@ class MotionResult:
         Number of DOF values clamped into the joints' limits (over all frames).
     unmatched
         BVH joints that drive no body joint.
+    clamped_dofs
+        Which values were clamped: ``{body joint: {DOF name: frames clamped}}``.
     """
 
     pairs: list[tuple[str, str]]
@@ -413,6 +415,7 @@ class MotionResult:
     scale: float | None
     clamped: int = 0
     unmatched: list[str] = field(default_factory=list)
+    clamped_dofs: dict[str, dict[str, int]] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -423,6 +426,7 @@ class MotionResult:
             "scale": self.scale,
             "clamped": self.clamped,
             "unmatched": self.unmatched,
+            "clampedDofs": self.clamped_dofs,
         }
 
 
@@ -553,6 +557,7 @@ def apply_motion(
     driven: list[int] = []
     values: list[np.ndarray] = []
     clamped = 0
+    clamped_dofs: dict[str, dict[str, int]] = {}
     for i in range(rig.count):
         p = int(rig.parents[i])
         pq = ach_q[:, p] if p >= 0 else quat_identity((f,))
@@ -576,7 +581,12 @@ def apply_motion(
             lo, hi = rig.limits_min[i], rig.limits_max[i]
             if lo.size:
                 kept = np.clip(vals, lo, hi)
-                clamped += int(np.sum(np.abs(kept - vals) > 1e-9))
+                over = (np.abs(kept - vals) > 1e-9).sum(axis=0)
+                clamped += int(over.sum())
+                names = [d.name for d in jt.dofs_of(jtype, axis)]
+                per = {names[k]: int(n) for k, n in enumerate(over) if n}
+                if per:
+                    clamped_dofs[rig.names[i]] = per
                 vals = kept
             else:
                 vals = _unwrap(vals, jt.dofs_of(jtype, axis))
@@ -604,6 +614,7 @@ def apply_motion(
         None if root_pair is None else float(scale),
         clamped,
         unmatched,
+        clamped_dofs,
     )
 
 

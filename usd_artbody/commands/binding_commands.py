@@ -18,7 +18,7 @@ from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
-from usd_artbody.binding.report import dumps
+from usd_artbody.binding.report import dumps, report_json
 from usd_artbody.binding.report import report_text as render_report
 from usd_artbody.binding.stage_writer import write_binding
 from usd_artbody.commands.geometry_commands import GEOM
@@ -229,7 +229,7 @@ def bind(
     report_picture,
     allow_outside=False,
 ) -> Result:
-    body, result, _, replaced = _run(
+    body, result, options, replaced = _run(
         ctx,
         "bind",
         geometry,
@@ -257,6 +257,7 @@ def bind(
             "splits": result.splits,
             "paths": [str(p) for p in paths],
             "replaced": [str(p) for p in replaced],
+            "report": report_json(result, options),
         },
     )
 
@@ -266,6 +267,7 @@ def bind(
     "run the binding without changing the stage and report it",
     [*_PARAMS[:5], *_PARAMS[6:]],
     group="Binding",
+    edits=False,
 )
 def bind_report(
     ctx,
@@ -292,4 +294,4 @@ def bind_report(
         report_picture,
         allow_outside,
     )
-    return Result(render_report(result, options), {"cases": result.case_counts()})
+    return Result(render_report(result, options), report_json(result, options))

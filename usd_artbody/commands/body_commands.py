@@ -59,6 +59,8 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
             "a skeleton file: artbody-skeleton JSON, a body or UsdSkel "
             "stage, an Inventor model, a glTF/GLB skin, a BVH file (with its motion)",
             metavar="SKELETON_FILE",
+            option="--from",
+            aliases=("--from-file",),
         ),
         Param("name", "name", "body prim name (default: the skeleton's)"),
         Param(

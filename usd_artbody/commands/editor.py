@@ -55,9 +55,10 @@ class Editor:
         self._recorder.touch(path, deep)
 
     def run(self, name: str, /, **params: Any) -> registry.Result:
-        """Run the command *name* with *params*; it becomes one undo step.
+        """Run the command *name* with *params*; an editing command becomes one undo step.
 
-        A command that fails leaves the layer exactly as it was.
+        A command that fails, or whose Result is not ``ok``, leaves the layer exactly as it was.
+        Read-only and export commands (``edits=False``) make no undo step.
         """
         cmd = registry.get(name)
         known = {p.name for p in cmd.params}
@@ -76,6 +77,15 @@ class Editor:
                 )
         if self._recorder is not None:
             raise RuntimeError("commands do not nest")
+        if not cmd.edits:  # read-only and export commands: no journal entry, no history
+            try:
+                return cmd.run(self, **args)
+            except ArtBodyError:
+                raise
+            except Exception as exc:
+                if "Tf" in type(exc).__module__ + type(exc).__name__:
+                    raise CommandError(f"{cmd.name}: USD refused: {exc}") from exc
+                raise
         self._recorder = Recorder(self.layer, cmd.name)
         try:
             result = cmd.run(self, **args)
@@ -87,6 +97,10 @@ class Editor:
             if isinstance(exc, Exception) and "Tf" in type(exc).__module__ + type(exc).__name__:
                 raise CommandError(f"{cmd.name}: USD refused the edit: {exc}") from exc
             raise
+        if not result.ok:  # the command did not do what was asked (ik not reached): undo it
+            self._recorder.rollback()
+            self._recorder = None
+            return result
         entry = self._recorder.finish()
         self._recorder = None
         if entry.before:

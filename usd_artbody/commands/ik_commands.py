@@ -40,10 +40,18 @@ from usd_artbody.kinematics.rig import Rig, read_local
         ),
         Param("time", "float", "time code to pose at (default: the default pose)", metavar="T"),
         Param("key", "bool", "set keys on the moved joints at --time instead of posing"),
+        Param(
+            "closest",
+            "bool",
+            "keep the closest pose when the target cannot be reached (else nothing changes "
+            "and the command fails)",
+        ),
     ],
     group="Pose",
+    description="move a chain so an end effector reaches a world position. A target it "
+    "cannot reach changes nothing and fails (exit 1) unless --closest keeps the closest pose",
 )
-def ik(ctx, effector, target, root, point, method, time, key) -> Result:
+def ik(ctx, effector, target, root, point, method, time, key, closest=False) -> Result:
     if key and time is None:
         raise CommandError("ik: --key needs --time")
     body = ctx.body
@@ -78,9 +86,22 @@ def ik(ctx, effector, target, root, point, method, time, key) -> Result:
             j.set_dof_values(new, time, layer=ctx.layer)
         moved.append(j.name)
     err = float(result.position_error.max()) if len(result.position_error) else 0.0
-    status = "reached" if result.reached else f"not reached ({result.message})"
+    reached = bool(result.reached)
+    status = "reached" if reached else f"not reached ({result.message})"
+    done = (
+        f"moved {len(moved)} joint(s)"
+        if reached or closest
+        else "nothing changed (--closest keeps the closest pose)"
+    )
     return Result(
-        f"ik {eff.name} -> {list(map(float, target))}: {status}; moved {len(moved)} joint(s), "
+        f"ik {eff.name} -> {list(map(float, target))}: {status}; {done}, "
         f"error {err:.3g} in {result.iterations} iteration(s)",
-        {"reached": bool(result.reached), "error": err, "moved": moved, "message": result.message},
+        {
+            "reached": reached,
+            "error": err,
+            "iterations": int(result.iterations),
+            "moved": moved if reached or closest else [],
+            "message": result.message,
+        },
+        ok=reached or bool(closest),
     )

@@ -5,12 +5,22 @@ A :class:`Command` has a name (as typed on the command line: ``add-joint``), typ
 ``run(ctx, **params) -> Result``. Joints are named by reference strings (a unique name, a prim
 path or ``#id``) and resolved to prims when the command runs. Front ends build their argument
 parsers from the params (:func:`build_parser`), so a command reads the same everywhere.
+
+The registry is the only door: read-only commands (``info``, ``fk``, ``check``) and exports
+(``export-skel``, ``render``...) are registered too, with ``edits=False`` (no journal entry, no
+undo, no save). A command's :class:`Result` is what ``--json`` prints in every front end
+(:meth:`Result.to_json`); a Result that is not ``ok`` (``check`` found errors, ``ik`` did not
+reach) makes the front end exit non-zero, and an editing command's failed Result changes
+nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import re
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -50,18 +60,52 @@ class Param:
     default: Any = None
     choices: tuple[str, ...] = ()
     metavar: str | None = None
+    option: str | None = None
+    short: str | None = None
+    aliases: tuple[str, ...] = ()
 
     @property
     def flag(self) -> str:
-        return "--" + self.name.replace("_", "-")
+        """The option as typed (``--from`` for ``from_file`` when *option* says so)."""
+        return self.option or "--" + self.name.replace("_", "-")
+
+    @property
+    def label(self) -> str:
+        """How messages name the param: its flag, or its metavar when positional."""
+        return (self.metavar or self.name.upper()) if self.positional else self.flag
 
 
 @dataclass
 class Result:
-    """What a command reports: a one-line message and data for scripts (JSON-friendly)."""
+    """What a command reports: a message for people and data for scripts.
+
+    ``data`` is what ``--json`` prints, in every front end (:meth:`to_json` makes it plain
+    JSON: numpy values and tuples become numbers and lists). ``ok`` False (``check`` found
+    errors, ``ik`` did not reach) makes front ends exit non-zero.
+    """
 
     message: str = ""
-    data: dict[str, Any] = field(default_factory=dict)
+    data: Any = field(default_factory=dict)
+    ok: bool = True
+
+    def to_json(self) -> Any:
+        """``data`` as plain JSON values (what ``--json`` prints)."""
+        return jsonable(self.data)
+
+
+def jsonable(value: Any) -> Any:
+    """*value* with numpy scalars and arrays, tuples and paths as plain JSON values."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return jsonable(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return value
 
 
 @dataclass(frozen=True)
@@ -74,6 +118,7 @@ class Command:
     run: Callable[..., Result]
     group: str = "Joints"
     description: str = ""
+    edits: bool = True
 
     @property
     def py_name(self) -> str:
@@ -89,13 +134,18 @@ def command(
     params: list[Param] | tuple[Param, ...] = (),
     group: str = "Joints",
     description: str = "",
+    edits: bool = True,
 ) -> Callable[[Callable[..., Result]], Callable[..., Result]]:
-    """Decorator registering ``fn(ctx, **params) -> Result`` as the command *name*."""
+    """Decorator registering ``fn(ctx, **params) -> Result`` as the command *name*.
+
+    ``edits=False``: the command only reads the stage (and may write other files): it makes no
+    journal entry, no undo step, and front ends do not save the stage after it.
+    """
 
     def deco(fn: Callable[..., Result]) -> Callable[..., Result]:
         if name in REGISTRY:
             raise RuntimeError(f"command {name!r} registered twice")
-        REGISTRY[name] = Command(name, help, tuple(params), fn, group, description or help)
+        REGISTRY[name] = Command(name, help, tuple(params), fn, group, description or help, edits)
         return fn
 
     return deco
@@ -121,8 +171,10 @@ def _load() -> None:
         animation_commands,
         binding_commands,
         body_commands,
+        export_commands,
         geometry_commands,
         ik_commands,
+        inspect_commands,
         motion_commands,
     )
 
@@ -164,9 +216,40 @@ def add_arguments(parser: argparse.ArgumentParser, cmd: Command) -> None:
             parser.add_argument(p.name, **kw)
         else:
             if p.kind != "bool":
-                kw["default"] = p.default
                 kw["required"] = p.required
-            parser.add_argument(p.flag, dest=p.name, **kw)
+            kw["default"] = p.default if p.kind != "bool" else bool(p.default)
+            names = [n for n in (p.short, p.flag) if n]
+            if p.aliases:
+                kw["help"] += f" ({', '.join(p.aliases)}: deprecated spelling)"
+            parser.add_argument(*names, dest=p.name, **kw)
+            for alias in p.aliases:  # still read, with a warning; not listed on its own
+                extra = {k: v for k, v in kw.items() if k in ("type", "nargs", "choices")}
+                parser.add_argument(
+                    alias,
+                    dest=p.name,
+                    help=argparse.SUPPRESS,
+                    default=argparse.SUPPRESS,
+                    action=_Deprecated,
+                    new_flag=p.flag,
+                    is_flag=p.kind == "bool",
+                    **extra,
+                )
+
+
+class _Deprecated(argparse.Action):
+    """An old spelling of an option: stores as the new one does and warns once per use."""
+
+    def __init__(self, option_strings, dest, new_flag: str, is_flag: bool = False, **kw) -> None:
+        if is_flag:
+            kw["nargs"] = 0
+        self.new_flag, self.is_flag = new_flag, is_flag
+        super().__init__(option_strings, dest, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:  # type: ignore
+        warnings.warn(
+            f"{option_string} is deprecated: use {self.new_flag}", FutureWarning, stacklevel=2
+        )
+        setattr(namespace, self.dest, True if self.is_flag else values)
 
 
 def build_parser(cmd: Command, prog: str | None = None) -> argparse.ArgumentParser:
@@ -174,6 +257,13 @@ def build_parser(cmd: Command, prog: str | None = None) -> argparse.ArgumentPars
     parser = _Parser(prog=prog or cmd.name, description=cmd.description, add_help=False)
     add_arguments(parser, cmd)
     return parser
+
+
+def parse_words(cmd: Command, words: list[str], prog: str | None = None) -> dict[str, Any]:
+    """*cmd*'s params from command-line *words*: values before or after options
+    (``key J --time 10 -30``), raising CommandError on bad words."""
+    ns = build_parser(cmd, prog=prog).parse_intermixed_args(words)
+    return {p.name: getattr(ns, p.name) for p in cmd.params}
 
 
 # Negative numbers, with exponents, and MIN:MAX pairs are values, not options.

@@ -1,12 +1,20 @@
-"""The ``artbody`` command line: thin argparse front end over the command registry.
+"""The ``artbody`` command line: a thin argparse adapter generated from the command registry.
 
-Editing subcommands are the registry's commands (``add-joint``, ``delete``, ``rename``,
-``reparent``, ``set``, ``set-root``, ``pose``...), each taking ``STAGE`` first and writing the
-result to ``-o OUT`` or back with ``--in-place``. Outputs are written to a temporary file beside
-the target and renamed, so a failed run leaves no file behind and never a half-written one.
-Errors print one line naming the file and the joint, and exit non-zero (``--verbose`` shows
-the traceback). ``bind-report``, the binding's dry run, only reads STAGE, as ``info`` and
-``fk`` do.
+Every registry command is a subcommand taking ``STAGE`` first, its params as options (or
+positionals), and ``--json`` (print the command's Result data instead of its message: the
+same JSON as the Python API, a script line or the shell give). Values may come before or
+after options (``artbody key S J --time 10 -30``). Editing commands (``add-joint``, ``pose``,
+``ik``...) write the result to ``-o OUT`` or back with ``--in-place``; read-only commands
+(``info``, ``fk``, ``check``, ``bind-report``) and exports (``export-skel``, ``export-mesh``,
+``export-skeleton``, ``export-bvh``, ``render``) only read STAGE. A Result that is not ok
+(``check`` found errors, ``ik`` did not reach without ``--closest``) exits 1 and writes no
+stage. File-level subcommands (``new``, ``import``, ``bind``, ``run``, ``undo``, ``redo``,
+``shell``, ``demo``, ``usdview-plugin-path``) are small adapters here.
+
+Outputs are written to a temporary file beside the target and renamed, so a failed run leaves
+no file behind and never a half-written one. Errors print one line naming the file and the
+joint (an unwritable output: the output path) and exit non-zero (``--verbose`` shows the
+traceback); Python warnings print as one ``artbody: warning: ...`` line each.
 
 Every subcommand that writes an edited stage also writes its undo journal beside it
 (``OUT.artbody-journal/``, see :mod:`usd_artbody.commands.journal_store`), so ``artbody undo
@@ -19,7 +27,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -27,30 +37,73 @@ from typing import Any
 import numpy as np
 
 from usd_artbody import __version__
+from usd_artbody.commands import registry
 from usd_artbody.commands.registry import ValueParser
-from usd_artbody.errors import ArtBodyError
+from usd_artbody.errors import ArtBodyError, CommandError
+from usd_artbody.frontends.messages import user_text
 from usd_artbody.progress import reporting, stderr_reporter
 
 EXIT_ERROR = 1
 EXIT_USAGE = 2
 EXIT_INTERNAL = 3
 
-_QUERY_HELP = {
-    "new": "create a stage holding a new articulated body",
-    "info": "print the joint tree (with --json: a machine-readable object)",
-    "fk": "print world-space joint origins and link end points",
-    "check": "validate a stage with UsdValidation (core, UsdGeom, UsdSkel...)",
+# Subcommands with their own adapter below; every other registry command is generated.
+_OWN = ("import", "bind")
+
+_FORMATS = {
+    "skeleton": "artbody-skeleton JSON, a body or UsdSkel stage, an Inventor model, a glTF/GLB "
+    "skin, or a BVH file (the body with its motion)",
 }
 
 
+def formats_help(role: str) -> str:
+    """The file formats ``--help`` lists for *role* ("skeleton", "geometry"...).
+
+    The one place to switch to the formats table: once ``usd_artbody.formats.table`` exists it
+    is asked (``table.describe(role)``); until then the list here is used.
+    """
+    try:
+        from usd_artbody.formats import table  # type: ignore[attr-defined]
+    except ImportError:
+        return _FORMATS[role]
+    return table.describe(role)
+
+
+class _IntermixedSubparsers(argparse._SubParsersAction):
+    """Subcommands whose words are parsed intermixed: values before or after options."""
+
+    def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[override]
+        name, words = values[0], values[1:]
+        if self.dest is not argparse.SUPPRESS:
+            setattr(namespace, self.dest, name)
+        try:
+            sub = self._name_parser_map[name]
+        except KeyError:
+            choices = ", ".join(self._name_parser_map)
+            raise argparse.ArgumentError(
+                self, f"unknown command {name!r} (choose from {choices})"
+            ) from None
+        subnamespace, extra = sub.parse_known_intermixed_args(words, None)
+        for key, value in vars(subnamespace).items():
+            setattr(namespace, key, value)
+        if extra:
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+
+
 class _Parser(ValueParser):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.register("action", "parsers", _IntermixedSubparsers)
+
     def error(self, message: str):  # type: ignore[override]
         # One line, as for every other error; the usage is one --help away.
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+        self.exit(
+            EXIT_USAGE, f"{self.prog}: error: {user_text(message)} (see '{self.prog} --help')\n"
+        )
 
 
-def _add_output(p: argparse.ArgumentParser) -> None:
-    g = p.add_mutually_exclusive_group(required=True)
+def _add_output(p: argparse.ArgumentParser, required: bool = True) -> None:
+    g = p.add_mutually_exclusive_group(required=required)
     g.add_argument("-o", "--output", metavar="OUT", help="write the edited stage here")
     g.add_argument("--in-place", action="store_true", help="overwrite STAGE (keeps STAGE.bak)")
     p.add_argument("--no-backup", action="store_true", help="with --in-place: keep no .bak copy")
@@ -80,16 +133,22 @@ def _add_allow_outside(p: argparse.ArgumentParser) -> None:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from usd_artbody.commands import registry
-    from usd_artbody.model.skeleton_spec import TEMPLATES
+def _add_json(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print the command's result as JSON (the same in every front end)",
+    )
 
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``artbody`` parser: global options, the adapters, one subcommand per command."""
     parser = _Parser(
         prog="artbody",
         description="Articulated bodies on OpenUSD stages: build, inspect and edit typed, "
         "limited joint trees (after Choi, 'Articulated Body Editing System', 1997).",
-        epilog="JOINT is a unique joint name, a prim path or #ID. Run 'artbody CMD --help' for "
-        "one command.",
+        epilog="JOINT is a unique joint name, a prim path or #ID. Values may come before or "
+        "after options. Run 'artbody CMD --help' for one command.",
     )
     parser.add_argument("--version", action="version", version=f"usd-artbody {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
@@ -97,8 +156,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="one line per finished step of long work on stderr (default: when stderr is a "
-        "terminal)",
+        help="one line per finished step on stderr for work that takes over a second "
+        "(default: when stderr is a terminal)",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -108,7 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the paper's experiment on built-in data: skeleton, binding, walk, pictures",
         description="Run the paper's experiment (section 5) on built-in data: a human model of "
         "separate parts, the 20-joint skeleton calibrated onto it, skin-skeleton binding, a "
-        "keyed walk cycle; writes demo.usda, demo.usdz, the binding report and pictures.",
+        "keyed walk cycle; writes demo.usda, demo.usdz, the binding report and pictures "
+        "(pictures need the render extra: pip install 'usd-artbody[render]').",
     )
     p.add_argument(
         "-o",
@@ -119,107 +179,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--no-pictures", action="store_true", help="skip the PNG and GIF")
 
-    p = sub.add_parser("new", help=_QUERY_HELP["new"], description=_QUERY_HELP["new"])
+    nb = registry.get("new-body")
+    p = sub.add_parser(
+        "new",
+        help="create a stage holding a new articulated body",
+        description="create a stage holding a new articulated body: 'new-body' on a new stage. "
+        f"--from reads a skeleton file: {formats_help('skeleton')}",
+    )
     p.add_argument("output", metavar="OUT.usda", help="the stage to write (.usda/.usdc/.usd)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--template", choices=TEMPLATES, help="built-in skeleton (default human20)")
-    g.add_argument(
-        "--from",
-        dest="from_file",
-        metavar="SKELETON_FILE",
-        help="a skeleton file: artbody-skeleton JSON, a body or UsdSkel stage, an Inventor "
-        "model, a glTF/GLB skin, or a BVH file (the body with its motion)",
-    )
-    p.add_argument("--name", help="body prim name (default: the skeleton's)")
-    p.add_argument(
-        "--allow-outside",
-        action="store_true",
-        help="let the --from file's USD arcs and Inventor File nodes reach outside its folder "
-        "(refused by default)",
-    )
+    registry.add_arguments(p, nb)
+    _add_json(p)
     _add_journal_options(p)
-
-    for name in ("info", "fk"):
-        p = sub.add_parser(name, help=_QUERY_HELP[name], description=_QUERY_HELP[name])
-        p.add_argument("stage", metavar="STAGE")
-        p.add_argument("--time", type=float, metavar="T", help="time code (default: default)")
-        p.add_argument("--json", action="store_true", help="print JSON")
-        _add_allow_outside(p)
-    p = sub.add_parser("check", help=_QUERY_HELP["check"], description=_QUERY_HELP["check"])
-    p.add_argument("stage", metavar="STAGE")
-    p.add_argument("--warnings", action="store_true", help="report warnings too")
-    _add_allow_outside(p)
-    p = sub.add_parser(
-        "export-skeleton",
-        help="write the body's skeleton as an artbody-skeleton JSON file",
-        description="write the body's skeleton (at rest) as an artbody-skeleton JSON file",
-    )
-    p.add_argument("stage", metavar="STAGE")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.json")
-    _add_allow_outside(p)
-
-    p = sub.add_parser(
-        "export-bvh",
-        help="write the body's joints and motion as a BVH file",
-        description="write the body's joints (rest offsets) and its keyed or sampled motion, "
-        "every time code from the stage's start to end, as a BVH file",
-    )
-    p.add_argument("stage", metavar="STAGE")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.bvh")
-    _add_allow_outside(p)
-
-    p = sub.add_parser(
-        "export-skel",
-        help="write the body as UsdSkel (SkelRoot, Skeleton, SkelAnimation, skinned meshes)",
-        description="write the body as UsdSkel (SkelRoot, Skeleton, "
-        "SkelAnimation, and the bound skin as meshes with per-vertex influences) to its own file",
-    )
-    p.add_argument("stage", metavar="STAGE")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.usda|.usdc|.usdz")
-    p.add_argument(
-        "--smooth",
-        action="store_true",
-        help="smooth weights (up to 4 influences "
-        "per point, from the links) instead of one rigid influence",
-    )
-    _add_allow_outside(p)
-
-    p = sub.add_parser(
-        "export-mesh",
-        help="write the posed skin as plain meshes (glTF/GLB, OBJ, PLY, STL, OFF)",
-        description="write every visible mesh and implicit prim of the stage at one time code, "
-        "in world space, as a mesh file for tools that do not read USD: one named mesh per "
-        "piece (glTF nodes, OBJ objects; PLY, STL and OFF hold one mesh), display colours kept, "
-        "polygons triangulated; no skeleton or animation (use export-skel for a rig)",
-    )
-    p.add_argument("stage", metavar="STAGE")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.glb|.gltf|.obj|.ply|.stl|.off")
-    p.add_argument("--time", type=float, metavar="T", help="time code (default: default)")
-    _add_allow_outside(p)
-
-    p = sub.add_parser(
-        "render",
-        help="draw the stage to a PNG (or an animated GIF of a frame range)",
-        description="draw the stage headless: shaded faces coloured by their joint (or "
-        "faceset, or display colour), the skeleton drawn over",
-    )
-    p.add_argument("stage", metavar="STAGE")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--time", type=float, metavar="T", help="time code (default: default)")
-    g.add_argument("--frames", metavar="A:B", help="frame range for an animated GIF")
-    p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.gif")
-    p.add_argument("--color-by", choices=("joint", "faceset", "display"), default="joint")
-    p.add_argument(
-        "--skeleton",
-        action=argparse.BooleanOptionalAction,
-        default=True,
-        help="draw joints and links over the geometry (default: yes)",
-    )
-    p.add_argument(
-        "--view", choices=("front", "side", "back", "top", "three-quarter"), default="front"
-    )
-    p.add_argument("--size", type=int, default=640, help="picture size in pixels")
-    _add_allow_outside(p)
 
     imp = registry.get("import")
     p = sub.add_parser(
@@ -230,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     registry.add_arguments(p, imp)
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
+    _add_json(p)
     _add_journal_options(p)
 
     b = registry.get("bind")
@@ -243,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(the paper's workflow on one stage: import, define the joints over the geometry, "
         "bind); the bound pieces replace those meshes, and the meshes imported from GEOMETRY "
         "when it is given. With --skeleton: a new stage, the skeleton's body with GEOMETRY's "
-        "pieces under its joints.",
+        "pieces under its joints. --json prints the binding report.",
     )
     p.add_argument(
         "target",
@@ -254,35 +225,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--skeleton",
         metavar="SKELETON",
-        help="make a new stage: a template (human20, quadruped), a skeleton JSON file, a body "
-        "stage, an Inventor model whose hierarchy is a skeleton, or a glTF/GLB skin",
+        help="make a new stage: a template (human20, quadruped) or a skeleton file: "
+        + formats_help("skeleton"),
     )
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("-o", "--output", metavar="OUT", help="write the bound stage here")
-    g.add_argument("--in-place", action="store_true", help="overwrite STAGE (keeps STAGE.bak)")
-    p.add_argument("--no-backup", action="store_true", help="with --in-place: keep no .bak copy")
-    _add_journal_options(p)
-
-    br = registry.get("bind-report")
-    p = sub.add_parser(
-        "bind-report",
-        help=br.help,
-        description=br.description + ": a dry run of 'bind' on STAGE's body. Prints the "
-        "report and writes the --report, --report-text and --report-picture files asked for; "
-        "writes no stage and no undo journal.",
-    )
-    p.add_argument("stage", metavar="STAGE", help="the stage whose body to bind (not changed)")
-    registry.add_arguments(p, br)
+    _add_output(p, required=False)
+    _add_json(p)
 
     for cmd in registry.all_commands():
-        if cmd.name in ("import", "bind", "bind-report"):
+        if cmd.name in _OWN:
             continue
         p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description)
-        p.add_argument("stage", metavar="STAGE", help="the stage to edit")
+        what = "the stage to edit" if cmd.edits else "the stage to read (not changed)"
+        p.add_argument("stage", metavar="STAGE", help=what)
         registry.add_arguments(p, cmd)
         if not any(q.name == "allow_outside" for q in cmd.params):  # else that one covers STAGE
             _add_allow_outside(p)
-        _add_output(p)
+        _add_json(p)
+        if cmd.edits:
+            _add_output(p)
 
     _add_frontends(sub)
     return parser
@@ -298,12 +258,13 @@ def _add_frontends(sub) -> None:
         "and 'redo' (which reach back into STAGE's journal). The script runs as one edit: "
         "the first failing line stops it, names the line, and nothing is written. A STAGE "
         "that does not exist yet starts empty (for a script that begins with 'new-body' or "
-        "'import'); -o OUT or --in-place writes it.",
+        "'import'); -o OUT or --in-place writes it (needed when the script edits). Read-only "
+        "lines (info, fk, check, the exports) print their result, as JSON with --json.",
     )
     p.add_argument("stage", metavar="STAGE", help="the stage to edit (missing: an empty one)")
     p.add_argument("script", metavar="SCRIPT", help="the script file ('-': standard input)")
     _add_allow_outside(p)
-    _add_output(p)
+    _add_output(p, required=False)
 
     for verb, what in (("undo", "the last edit"), ("redo", "the last undone edit")):
         p = sub.add_parser(
@@ -329,7 +290,8 @@ def _add_frontends(sub) -> None:
         "shell",
         help="an interactive shell over the editing commands (completion, undo, save)",
         description="An interactive shell on STAGE: the editing commands without STAGE and "
-        "output options, 'help [CMD]', 'info', 'time [T|default]' (the current time, used by "
+        "output options (read-only ones too: 'info', 'fk', 'check', exports; '--json' on any), "
+        "'help [CMD]', 'time [T|default]' (the current time, used by "
         "commands with a --time option), 'undo [N]', 'redo [N]', 'history', 'save [PATH]', "
         "'quit'. Tab completes command and joint names. A STAGE that does not exist yet is "
         "created by the first 'save'. Reads commands from standard input when it is not a "
@@ -375,18 +337,14 @@ def _record(args, lines: list[str]) -> None:
         append_record(args.record, lines)
 
 
-def _warn(args, session) -> None:
-    for w in session.warnings:
-        print(f"artbody {args.command}: warning: {w}", file=sys.stderr)
-
-
 def _open_session(args):
     from usd_artbody.commands.journal_store import EditSession
 
     session = EditSession.open(
         args.stage, journal=not args.no_journal, allow_outside=args.allow_outside
     )
-    _warn(args, session)
+    for w in session.warnings:
+        print(f"artbody {args.command}: warning: {w}", file=sys.stderr)
     return session
 
 
@@ -397,183 +355,79 @@ def _save(session, args) -> Path:
     return session.save(args.output)
 
 
-def _dof_records(joint, time) -> list[dict[str, Any]]:
-    values = joint.dof_values(time)
-    lo, hi = joint.limits
-    out = []
-    for k, d in enumerate(joint.dofs):
-        out.append(
-            {
-                "name": d.name,
-                "value": float(values[k]),
-                "min": float(lo[k]) if lo.size else None,
-                "max": float(hi[k]) if hi.size else None,
-            }
-        )
-    return out
+def _params(args, cmd: registry.Command) -> dict[str, Any]:
+    return {p.name: getattr(args, p.name) for p in cmd.params}
 
 
-def _joint_records(body, time) -> list[dict[str, Any]]:
-    records = []
-    for j in body.joints():
-        p = j.parent
-        records.append(
-            {
-                "id": j.id,
-                "name": j.name,
-                "path": str(j.path),
-                "parent": p.id if p is not None else None,
-                "type": j.joint_type,
-                "axis": j.axis,
-                "linkLength": j.link_length,
-                "dofs": _dof_records(j, time),
-            }
-        )
-    return records
+def _print_json(result: registry.Result) -> None:
+    print(json.dumps(result.to_json(), indent=2))
 
 
-def info_lines(stage, time: float | None = None) -> list[str]:
-    """The joint tree of the stage's body as ``artbody info`` prints it."""
-    from pxr import UsdGeom
-
-    from usd_artbody.model.body import Body
-
-    body = Body.find(stage)
-    joints = body.joints()
-    records = _joint_records(body, time)
-    depth = {str(body.path): -1}
-    lines = [
-        f"{body.path}  body, {len(joints)} joints, upAxis {UsdGeom.GetStageUpAxis(stage)}, "
-        f"{UsdGeom.GetStageMetersPerUnit(stage):g} m/unit"
-    ]
-    for j, r in zip(joints, records, strict=True):
-        d = depth[str(j.path.GetParentPath())] + 1
-        depth[str(j.path)] = d
-        dofs = " ".join(
-            f"{x['name']}={x['value']:.6g}"
-            + (f"[{x['min']:g},{x['max']:g}]" if x["min"] is not None else "")
-            for x in r["dofs"]
-        )
-        axis = (
-            f" {j.axis}"
-            if j.joint_type in ("revolute", "prismatic", "cylindrical", "universal")
-            else ""
-        )
-        label = f"{'  ' * d}#{j.id} {j.name}"
-        lines.append(f"{label:<28} {j.joint_type}{axis:<3} link {j.link_length:<7.4g} {dofs}")
-    return lines
-
-
-def cmd_info(args) -> int:
-    from pxr import UsdGeom
-
-    from usd_artbody.model.body import Body
-    from usd_artbody.stage.authoring import open_stage
-
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
+def _finish_edit(args, session, lines: list[str], result: registry.Result) -> int:
+    """Save an edit whose Result is ok and print it; refuse (nothing written) when not ok."""
     if args.json:
-        body = Body.find(stage)
-        info = {
-            "stage": args.stage,
-            "body": str(body.path),
-            "upAxis": str(UsdGeom.GetStageUpAxis(stage)),
-            "metersPerUnit": UsdGeom.GetStageMetersPerUnit(stage),
-            "time": args.time,
-            "joints": _joint_records(body, args.time),
-        }
-        print(json.dumps(info, indent=2))
-        return 0
-    for line in info_lines(stage, args.time):
-        print(line)
+        _print_json(result)
+    if not result.ok:
+        raise CommandError(f"{result.message}; nothing written")
+    out = _save(session, args) if hasattr(args, "in_place") else session.save(args.output)
+    _record(args, lines)
+    if not args.json:
+        print(f"{out}: {result.message}")
     return 0
 
 
-def cmd_fk(args) -> int:
-    from usd_artbody.kinematics.rig import Rig, read_local
-    from usd_artbody.model.body import Body
+def cmd_read(args) -> int:
+    """A read-only or export command: open STAGE, run it, print its Result (no save)."""
+    from usd_artbody.commands import Editor
     from usd_artbody.stage.authoring import open_stage
 
+    cmd = registry.get(args.command)
     stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    body = Body.find(stage)
-    rig = Rig.from_body(body, args.time)
-    q, t = read_local(body, rig, args.time)
-    origin, end = rig.link_points(rig.world_matrices(q, t))
-    rows = [
-        {
-            "id": int(rig.ids[i]),
-            "name": rig.names[i],
-            "path": rig.paths[i],
-            "origin": [float(v) for v in origin[i]],
-            "end": [float(v) for v in end[i]],
-        }
-        for i in range(rig.count)
-    ]
+    result = Editor(stage).run(cmd.name, **_params(args, cmd))
     if args.json:
-        print(json.dumps(rows, indent=2))
-        return 0
-    for r in rows:
-        o = " ".join(f"{v:10.5f}" for v in r["origin"])
-        e = " ".join(f"{v:10.5f}" for v in r["end"])
-        print(f"#{r['id']:<4} {r['name']:<20} origin {o}   end {e}")
-    return 0
+        _print_json(result)
+    elif result.message:
+        print(result.message)
+    return 0 if result.ok else EXIT_ERROR
 
 
-def cmd_check(args) -> int:
-    from usd_artbody.stage.authoring import open_stage
-    from usd_artbody.stage.validation import validate
+def cmd_edit(args) -> int:
+    from usd_artbody.frontends.script import format_command
 
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    issues = validate(stage, include_warnings=args.warnings)
-    for i in issues:
-        print(f"{args.stage}: {i}")
-    errors = sum(1 for i in issues if i.severity == "error")
-    print(
-        f"{args.stage}: {errors} error(s)"
-        + (f", {len(issues) - errors} warning(s)" if args.warnings else "")
-    )
-    return EXIT_ERROR if errors else 0
+    _check_record(args)
+    cmd = registry.get(args.command)
+    session = _open_session(args)
+    params = _params(args, cmd)
+    line = format_command(cmd.name, params)
+    return _finish_edit(args, session, [line], session.run(cmd.name, params, line))
 
 
 def cmd_new(args) -> int:
+    """``new OUT``: 'new-body' on a new stage, saved to OUT."""
     from usd_artbody.commands.journal_store import EditSession
     from usd_artbody.frontends.script import format_command
 
     _check_record(args)
+    cmd = registry.get("new-body")
     session = EditSession.new(journal=not args.no_journal)
-    params = {
-        "template": args.template,
-        "from_file": args.from_file,
-        "name": args.name,
-        "allow_outside": args.allow_outside,
-    }
-    line = format_command("new-body", params)
-    result = session.run("new-body", params, line)
-    out = session.save(args.output)
-    _record(args, [line])
-    print(f"{out}: {result.message}")
-    return 0
+    params = _params(args, cmd)
+    line = format_command(cmd.name, params)
+    return _finish_edit(args, session, [line], session.run(cmd.name, params, line))
 
 
 def cmd_import(args) -> int:
-    from usd_artbody.commands import registry
     from usd_artbody.commands.journal_store import EditSession
     from usd_artbody.frontends.script import format_command
 
     _check_record(args)
     cmd = registry.get("import")
     session = EditSession.new(journal=not args.no_journal)
-    params = {p.name: getattr(args, p.name) for p in cmd.params}
+    params = _params(args, cmd)
     line = format_command("import", params)
-    result = session.run("import", params, line)
-    out = session.save(args.output)
-    _record(args, [line])
-    print(f"{out}: {result.message}")
-    return 0
+    return _finish_edit(args, session, [line], session.run("import", params, line))
 
 
 def cmd_bind(args) -> int:
-    from usd_artbody.errors import CommandError
-
     if args.skeleton is None:  # on STAGE, as an editing subcommand
         if not (args.output or args.in_place):
             raise CommandError("bind STAGE: give -o OUT or --in-place (or --skeleton SKELETON)")
@@ -591,7 +445,6 @@ def cmd_bind(args) -> int:
 def _bind_new_stage(args) -> int:
     """``bind GEOMETRY --skeleton SKELETON -o OUT``: on a new stage, 'new-body' from SKELETON
     then 'bind GEOMETRY' (two edits in OUT's journal, two lines for --record)."""
-    from usd_artbody.commands import registry
     from usd_artbody.commands.journal_store import EditSession
     from usd_artbody.frontends.script import format_command
     from usd_artbody.model.skeleton_spec import TEMPLATES
@@ -602,7 +455,7 @@ def _bind_new_stage(args) -> int:
     made = {source: args.skeleton, "allow_outside": args.allow_outside}
     lines = [format_command("new-body", made)]
     session.run("new-body", made, lines[0])
-    params = {p.name: getattr(args, p.name) for p in registry.get("bind").params}
+    params = _params(args, registry.get("bind"))
     params["geometry"] = args.target
     same = (
         Path(args.skeleton).is_file()
@@ -612,32 +465,8 @@ def _bind_new_stage(args) -> int:
         params["no_calibrate"] = True  # a skeleton from the geometry's own file is aligned
     lines.append(format_command("bind", params))
     result = session.run("bind", params, lines[1])
-    out = session.save(args.output)
-    _record(args, lines)
-    print(f"{out}: {result.message}")
-    return 0
-
-
-def cmd_bind_report(args) -> int:
-    """The binding's dry run: read STAGE, print the report, write only the report files."""
-    from usd_artbody.commands import Editor, registry
-    from usd_artbody.stage.authoring import open_stage
-
-    cmd = registry.get("bind-report")
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    result = Editor(stage).run(cmd.name, **{p.name: getattr(args, p.name) for p in cmd.params})
-    print(result.message)
-    return 0
-
-
-def cmd_export_skel(args) -> int:
-    from usd_artbody.stage.authoring import open_stage
-    from usd_artbody.stage.usdskel import export_usdskel
-
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    out = export_usdskel(stage, args.output, smooth=args.smooth)
-    print(f"{out}: UsdSkel form of {args.stage}")
-    return 0
+    args.in_place = False
+    return _finish_edit(args, session, lines, result)
 
 
 def cmd_demo(args) -> int:
@@ -648,85 +477,6 @@ def cmd_demo(args) -> int:
     print("results:")
     for what, path in files.items():
         print(f"  {what:<10} {path}")
-    return 0
-
-
-def cmd_render(args) -> int:
-    from usd_artbody.errors import CommandError
-    from usd_artbody.stage.authoring import open_stage
-    from usd_artbody.stage.render import render
-
-    frames = None
-    if args.frames:
-        try:
-            a, b = (int(x) for x in args.frames.split(":"))
-        except ValueError:
-            raise CommandError(f"--frames {args.frames!r} is not A:B") from None
-        frames = (a, b)
-    out = render(
-        open_stage(args.stage, allow_outside=args.allow_outside),
-        args.output,
-        time=args.time,
-        frames=frames,
-        view=args.view,
-        color_by=args.color_by,
-        skeleton=args.skeleton,
-        size=args.size,
-    )
-    print(f"{out}: rendered {args.stage}")
-    return 0
-
-
-def cmd_export_skeleton(args) -> int:
-    from usd_artbody.model.body import Body
-    from usd_artbody.model.skeleton_spec import spec_from_body
-    from usd_artbody.stage.authoring import atomic_output, open_stage
-
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    spec = spec_from_body(Body.find(stage))
-    with atomic_output(args.output) as tmp:
-        tmp.write_text(spec.dumps(), encoding="utf-8")
-    print(f"{args.output}: {len(spec.joints)} joints")
-    return 0
-
-
-def cmd_export_bvh(args) -> int:
-    from usd_artbody.animation.bvh_motion import bvh_from_body
-    from usd_artbody.formats.bvh import write_bvh
-    from usd_artbody.model.body import Body
-    from usd_artbody.stage.authoring import open_stage
-
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    bvh = bvh_from_body(Body.find(stage))
-    out = write_bvh(bvh, args.output)
-    print(f"{out}: {len(bvh.joints)} joints, {bvh.frame_count} frame(s)")
-    return 0
-
-
-def cmd_export_mesh(args) -> int:
-    from usd_artbody.formats.mesh_export import export_meshes
-    from usd_artbody.stage.authoring import open_stage
-
-    stage = open_stage(args.stage, allow_outside=args.allow_outside)
-    n = export_meshes(stage, args.output, time=args.time)
-    when = "default time" if args.time is None else f"time {args.time:g}"
-    print(f"{args.output}: {n['meshes']} meshes, {n['triangles']} triangles at {when}")
-    return 0
-
-
-def cmd_edit(args) -> int:
-    from usd_artbody.commands import registry
-    from usd_artbody.frontends.script import format_command
-
-    _check_record(args)
-    cmd = registry.get(args.command)
-    session = _open_session(args)
-    params = {p.name: getattr(args, p.name) for p in cmd.params}
-    line = format_command(cmd.name, params)
-    result = session.run(cmd.name, params, line)
-    out = _save(session, args)
-    _record(args, [line])
-    print(f"{out}: {result.message}")
     return 0
 
 
@@ -747,17 +497,25 @@ def cmd_run(args) -> int:
         session = EditSession.new(args.stage, journal=not args.no_journal)
         start = f" on a new stage ({args.stage} did not exist)"
     results = run_script(session, text, source)
-    out = _save(session, args)
-    _record(args, [r.line for r in results])
+    edits = [r.line for r in results if r.changed]
+    if session.dirty and not (args.output or args.in_place):
+        raise CommandError(
+            f"{source} edits {args.stage}: give -o OUT or --in-place to write it; nothing written"
+        )
+    out = _save(session, args) if session.dirty or args.output or args.in_place else None
+    _record(args, edits)
     for r in results:
-        print(f"{source}:line {r.number}: {r.message}")
-    print(f"{out}: ran {len(results)} line(s) of {source}{start}")
+        if r.json:
+            print(json.dumps(r.data, indent=2))
+        else:
+            print(f"{source}:line {r.number}: {r.message}")
+    where = f"{out}: " if out is not None else f"{args.stage}: not changed, "
+    print(f"{where}ran {len(results)} line(s) of {source}{start}")
     return 0
 
 
 def cmd_journal(args) -> int:
     from usd_artbody.commands.journal_store import EditSession
-    from usd_artbody.errors import CommandError
     from usd_artbody.frontends.script import ParsedLine, run_parsed
 
     _check_record(args)
@@ -804,7 +562,6 @@ def plugin_paths() -> tuple[list[Path], Path]:
 
 
 def cmd_usdview_plugin_path(args) -> int:
-    import os
     import shlex
 
     plugins, python = plugin_paths()
@@ -821,18 +578,9 @@ def cmd_usdview_plugin_path(args) -> int:
 
 _HANDLERS = {
     "new": cmd_new,
-    "info": cmd_info,
-    "fk": cmd_fk,
-    "check": cmd_check,
-    "export-skeleton": cmd_export_skeleton,
-    "export-bvh": cmd_export_bvh,
-    "export-mesh": cmd_export_mesh,
     "import": cmd_import,
-    "export-skel": cmd_export_skel,
-    "render": cmd_render,
     "demo": cmd_demo,
     "bind": cmd_bind,
-    "bind-report": cmd_bind_report,
     "run": cmd_run,
     "undo": cmd_journal,
     "redo": cmd_journal,
@@ -841,27 +589,81 @@ _HANDLERS = {
 }
 
 
+def _handler(name: str):
+    if name in _HANDLERS:
+        return _HANDLERS[name]
+    return cmd_edit if registry.get(name).edits else cmd_read
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """``warnings.showwarning`` for the CLI: one ``artbody: warning: ...`` line."""
+    text = " ".join(str(message).split())
+    print(f"artbody: warning: {user_text(text)}", file=sys.stderr)
+
+
+def _output_of(args) -> str | None:
+    """The file the user asked the command to write (``-o OUT``, or STAGE ``--in-place``)."""
+    if getattr(args, "in_place", False):
+        return getattr(args, "stage", None) or getattr(args, "target", None)
+    out = getattr(args, "output", None)
+    return None if out is None else str(out)
+
+
+def _os_error_line(args, exc: OSError) -> str:
+    """One line for an OSError: the user's output path when the failure is writing it (the
+    temporary file beside it included), else the file the system named."""
+    out = _output_of(args)
+    name = exc.filename
+    reason = exc.strerror or str(exc)
+    if out is not None and (
+        name is None or Path(os.fsdecode(name)).resolve().parent == Path(out).resolve().parent
+    ):
+        return f"{out}: cannot write ({reason})"
+    return f"{os.fsdecode(name) if name else getattr(args, 'stage', '?')}: {reason}"
+
+
+def _error_line(args, message: str) -> str:
+    msg = user_text(message)
+    stage = getattr(args, "stage", None)
+    if stage and stage not in msg:
+        msg = f"{stage}: {msg}"
+    return f"artbody {args.command}: error: {msg}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``artbody`` console script; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    handler = _HANDLERS.get(args.command, cmd_edit)
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        return _main(args)
+
+
+def _main(args) -> int:
+    from usd_artbody.commands.export_commands import PICTURES_NEED, missing_matplotlib
+
     np.set_printoptions(suppress=True)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
         with reporting(stderr_reporter() if show else None):
-            return handler(args)
+            return _handler(args.command)(args)
     except ArtBodyError as exc:
         if args.verbose:
             raise
-        msg = str(exc)
-        stage = getattr(args, "stage", None)
-        if stage and stage not in msg:
-            msg = f"{stage}: {msg}"
-        print(f"artbody {args.command}: error: {msg}", file=sys.stderr)
+        print(_error_line(args, str(exc)), file=sys.stderr)
         return EXIT_ERROR
     except BrokenPipeError:  # output piped into head & co.
         return 0
+    except OSError as exc:  # an unwritable output, a full disk: the user's path, one line
+        if args.verbose:
+            raise
+        print(f"artbody {args.command}: error: {_os_error_line(args, exc)}", file=sys.stderr)
+        return EXIT_ERROR
+    except ModuleNotFoundError as exc:
+        if args.verbose or not missing_matplotlib(exc):
+            raise
+        print(f"artbody {args.command}: error: {PICTURES_NEED}", file=sys.stderr)
+        return EXIT_ERROR
     except KeyboardInterrupt:
         print("artbody: interrupted", file=sys.stderr)
         return 130

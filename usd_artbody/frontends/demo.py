@@ -8,7 +8,8 @@ joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
 - ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
 - ``binding_report.txt`` / ``.json`` and ``candidate_table.png`` — the candidate table after
   every pass;
-- ``demo.png`` and ``walk.gif`` — pictures.
+- ``demo.png`` and ``walk.gif`` — pictures (they need the ``render`` extra, matplotlib; without
+  it the demo says in one line what to install and writes everything else).
 
 Every step goes through the command registry, as a user of the CLI or usdview would.
 """
@@ -16,6 +17,7 @@ Every step goes through the command registry, as a user of the CLI or usdview wo
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -24,6 +26,7 @@ import numpy as np
 from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.commands import Editor
+from usd_artbody.commands.export_commands import PICTURES_NEED
 from usd_artbody.stage.authoring import save_layer
 from usd_artbody.stage.mesh_authoring import author_facesets
 from usd_artbody.templates.sample_data import procedural_human
@@ -63,12 +66,32 @@ def walk_keys(
     return keys
 
 
+def can_draw() -> bool:
+    """Whether the pictures can be drawn: matplotlib (the ``render`` extra) imports."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _note(text: str) -> None:
+    print(f"artbody: note: {text}", file=sys.stderr)
+
+
 def run_demo(
     out_dir: str | Path = "artbody_demo",
     progress: Callable[[str], None] = print,
     pictures: bool = True,
+    note: Callable[[str], None] = _note,
 ) -> dict[str, Path]:
-    """Run the whole experiment into *out_dir*; returns the files written."""
+    """Run the whole experiment into *out_dir*; returns the files written.
+
+    Without matplotlib the pictures are skipped and *note* says once what to install.
+    """
+    if pictures and not can_draw():
+        note(PICTURES_NEED)
+        pictures = False
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

@@ -17,11 +17,15 @@ The rules:
 - ``#`` starts a comment when it begins a word and is not a joint id: ``#5`` is joint 5,
   ``# note`` and ``#note`` are comments; a line whose first word starts with ``#`` is a comment;
 - a line is a registry command (``artbody --help`` lists them; ``new-body``, ``import`` and
-  ``bind`` work on the script's stage) or ``undo [N]`` / ``redo [N]``;
+  ``bind`` work on the script's stage; read-only ones such as ``info``, ``fk``, ``check`` and
+  the exports print their result) or ``undo [N]`` / ``redo [N]``; values may come before or
+  after options; ``--json`` on a line prints the command's result as JSON (the same JSON as
+  ``artbody CMD STAGE --json``);
 - relative paths in a script are relative to the current folder, as on the command line.
 
-A script runs as one transaction: the first error stops it and the CLI writes nothing; the
-error names the line (``edits.artbody:line 3: rename: a joint named 'head' already exists``).
+A script runs as one transaction: the first error (or a result that is not ok: ``check``
+finding errors, ``ik`` not reaching without ``--closest``) stops it and the CLI writes nothing;
+the error names the line (``edits.artbody:line 3: rename: a joint named 'head' already exists``).
 
 Every command also has one **canonical line** (:func:`format_command`): the command name, the
 positional values, then the options that differ from their defaults. ``--record SCRIPT`` on
@@ -146,6 +150,7 @@ class ParsedLine:
     name: str
     params: dict[str, Any] = field(default_factory=dict)
     count: int = 1
+    json: bool = False
 
     @property
     def is_journal(self) -> bool:
@@ -171,8 +176,9 @@ def parse_words(words: list[str]) -> ParsedLine:
     except CommandError:
         names = ", ".join([c.name for c in editing_commands()] + list(JOURNAL_WORDS))
         raise CommandError(f"unknown command {head!r} (commands: {names})") from None
-    ns = registry.build_parser(cmd, prog=cmd.name).parse_args(rest)
-    return ParsedLine(cmd.name, {p.name: getattr(ns, p.name) for p in cmd.params})
+    as_json = "--json" in rest
+    rest = [w for w in rest if w != "--json"]
+    return ParsedLine(cmd.name, registry.parse_words(cmd, rest, prog=cmd.name), json=as_json)
 
 
 def parse_line(text: str) -> ParsedLine | None:
@@ -256,15 +262,19 @@ class LineResult:
 
     line: str
     message: str
-    data: dict[str, Any] = field(default_factory=dict)
+    data: Any = field(default_factory=dict)
     number: int = 0
     changed: bool = True
+    ok: bool = True
+    json: bool = False
 
 
 def run_parsed(session: EditSession, parsed: ParsedLine, strict: bool = True) -> LineResult:
     """Run one parsed line on *session*.
 
-    ``strict``: undo/redo with nothing left is an error (scripts); else only a message (shell).
+    ``strict``: undo/redo with nothing left, and a Result that is not ok, are errors
+    (scripts); else only a message (shell). ``changed``: the line edited the stage (read-only
+    and export commands do not).
     """
     line = format_command(parsed.name, parsed.params, parsed.count)
     if parsed.is_journal:
@@ -287,7 +297,17 @@ def run_parsed(session: EditSession, parsed: ParsedLine, strict: bool = True) ->
         verb = "undid" if parsed.name == "undo" else "redid"
         return LineResult(line, f"{verb} {'; '.join(labels)}")
     result = session.run(parsed.name, parsed.params, line)
-    return LineResult(line, result.message, result.data)
+    if not result.ok and strict:
+        raise CommandError(result.message)
+    edits = registry.get(parsed.name).edits
+    return LineResult(
+        line,
+        result.message,
+        result.to_json(),
+        changed=edits and result.ok,
+        ok=result.ok,
+        json=parsed.json,
+    )
 
 
 def run_script(session: EditSession, text: str, source: str = "<script>") -> list[LineResult]:

@@ -10,10 +10,12 @@
     human.usda* @4> history
     human.usda* @4> save
 
-Commands are the script syntax of :mod:`usd_artbody.frontends.script` (the CLI's editing
-subcommands without STAGE and the output options), plus:
+Commands are the script syntax of :mod:`usd_artbody.frontends.script` (the CLI's
+subcommands without STAGE and the output options: edits, and the read-only ``info``, ``fk``,
+``check`` and exports, at the current time; ``--json`` prints a command's result as JSON),
+plus:
 
-``help [CMD]``, ``info`` (the joint tree at the current time), ``time [T|default]`` (the current
+``help [CMD]``, ``time [T|default]`` (the current
 time: commands with a ``--time`` option use it when the line gives none), ``undo [N]``,
 ``redo [N]`` (reaching back into the stage's journal from earlier runs), ``history`` (this
 session's commands as canonical script lines: paste them into a script), ``save [PATH]``
@@ -29,6 +31,7 @@ from __future__ import annotations
 
 import cmd
 import glob
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -37,6 +40,7 @@ from typing import IO, Any
 from usd_artbody.commands import registry
 from usd_artbody.commands.journal_store import EditSession
 from usd_artbody.errors import ArtBodyError, CommandError
+from usd_artbody.frontends.messages import user_text
 from usd_artbody.frontends.script import (
     editing_commands,
     format_number,
@@ -47,7 +51,6 @@ from usd_artbody.frontends.script import (
 
 BUILTINS = {
     "help": "help [CMD]: list the commands, or show one command's options",
-    "info": "info: the joint tree and DOF values at the current time",
     "time": "time [T|default]: show or set the current time (used by --time options)",
     "undo": "undo [N]: undo the last N edits (default 1)",
     "redo": "redo [N]: redo the last N undone edits",
@@ -168,7 +171,7 @@ class Shell(cmd.Cmd):
             return self._dispatch(words)
         except ArtBodyError as exc:
             self.failures += 1
-            self._error(f"error: {exc}")
+            self._error(f"error: {user_text(str(exc))}")
         except Exception as exc:  # a bug: report it and keep the session
             self.failures += 1
             self._error(f"internal error: {type(exc).__name__}: {exc}")
@@ -186,8 +189,6 @@ class Shell(cmd.Cmd):
             self._help(rest)
         elif head == "time":
             self._time(rest)
-        elif head == "info":
-            self._info(rest)
         elif head == "history":
             for k, text in enumerate(self.lines, 1):
                 self._say(f"{k:4}  {text}")
@@ -219,7 +220,7 @@ class Shell(cmd.Cmd):
         groups: dict[str, list[str]] = {}
         for c in editing_commands():
             groups.setdefault(c.group, []).append(c.name)
-        self._say("Editing commands ('help CMD' shows its options):")
+        self._say("Commands ('help CMD' shows its options; --json prints a result as JSON):")
         for group, names in groups.items():
             self._say(f"  {group:<10} {' '.join(names)}")
         self._say("Shell: " + ", ".join(text.split(":")[0] for text in BUILTINS.values()))
@@ -241,14 +242,6 @@ class Shell(cmd.Cmd):
                 self.time = value
         self._say(f"time {'default' if self.time is None else format_number(self.time)}")
 
-    def _info(self, rest: list[str]) -> None:
-        from usd_artbody.frontends.cli import info_lines
-
-        if rest:
-            raise CommandError("info: takes no arguments (set the time with 'time T')")
-        for line in info_lines(self.session.stage, self.time):
-            self._say(line)
-
     def _save(self, rest: list[str]) -> None:
         if len(rest) > 1:
             raise CommandError("save: takes one path at most")
@@ -266,7 +259,13 @@ class Shell(cmd.Cmd):
         result = run_parsed(self.session, parse_words(words), strict=False)
         if result.changed:
             self.lines.append(result.line)
-        self._say(result.message)
+        if result.json:
+            self._say(json.dumps(result.data, indent=2))
+        if not result.ok:
+            self.failures += 1
+            self._error(f"error: {user_text(result.message)}")
+        elif not result.json:
+            self._say(result.message)
 
     # -- completion -----------------------------------------------------------------------------
     def complete(self, text: str, state: int) -> str | None:

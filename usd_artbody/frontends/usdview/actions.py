@@ -1,4 +1,9 @@
-"""What the ArtBody menu does in usdview: every registry command, Undo, Redo, Save, exports.
+"""What the ArtBody menu does in usdview: every registry command, Undo, Redo, Save.
+
+The read-only commands (Inspect: ``info``, ``fk``, ``check``) and the exports (``export-skel``,
+``export-mesh``, ``export-skeleton``, ``export-bvh``, ``render``) are the same registry commands
+the CLI, scripts and the shell run: their output file starts beside the stage's file; their
+result goes to the status bar, a result of several lines to the console as well.
 
 Imported only by the plugin container (:mod:`usd_artbody.frontends.usdview`); it needs no Qt
 itself (dialogs are :mod:`.prompt`'s).
@@ -40,7 +45,7 @@ from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import has_api
 
 MENU = "ArtBody"
-GROUPS = ("Joints", "Pose", "Animation", "Binding", "Export")
+GROUPS = ("Joints", "Pose", "Animation", "Binding", "Inspect", "Export")
 PREFIX = "ArtBody."
 
 DISPLAY = {
@@ -60,6 +65,23 @@ DISPLAY = {
     "bind": "Bind Geometry...",
     "bind-report": "Binding Report...",
     "ik": "Solve IK...",
+    "info": "Joint Tree...",
+    "fk": "World Positions...",
+    "check": "Validate...",
+    "export-skel": "UsdSkel...",
+    "export-mesh": "Meshes...",
+    "export-skeleton": "Skeleton JSON...",
+    "export-bvh": "BVH...",
+    "render": "Picture...",
+}
+
+# The output file an export starts with: the stage's file with this suffix.
+OUTPUT_SUFFIX = {
+    "export-skel": ".skel.usda",
+    "export-mesh": ".glb",
+    "export-skeleton": ".json",
+    "export-bvh": ".bvh",
+    "render": ".png",
 }
 
 _MULTI = ("floats", "vec3", "limits")
@@ -97,34 +119,15 @@ class ArtBodyPlugin:
             ("redo", "Redo", lambda api: self._journal(api, "redo"), "redo the last undone edit"),
             ("save", "Save", self._save, "write the root layer to its file, with the journal"),
             ("save-as", "Save As...", self._save_as, "write the root layer to another file"),
-            (
-                "export-skel",
-                "UsdSkel...",
-                self._export_skel,
-                "write the body as UsdSkel (SkelRoot, Skeleton, SkelAnimation, skinned meshes)",
-            ),
-            (
-                "export-skeleton",
-                "Skeleton JSON...",
-                self._export_skeleton,
-                "write the body's skeleton as an artbody-skeleton JSON file",
-            ),
-            (
-                "export-bvh",
-                "BVH...",
-                self._export_bvh,
-                "write the body's joints and motion as a BVH file",
-            ),
         ]
 
     def build_menu(self, ui_builder: Any) -> Any:
-        """The ArtBody menu: a submenu per group (Joints, Pose, Animation, Binding, Export),
-        then Undo, Redo, Save, Save As."""
+        """The ArtBody menu: a submenu per group (Joints, Pose, Animation, Binding, Inspect,
+        Export), then Undo, Redo, Save, Save As."""
         menu = ui_builder.findOrCreateMenu(MENU)
         groups: dict[str, list[str]] = {g: [] for g in GROUPS}
         for cmd in editing_commands():
             groups.setdefault(cmd.group, []).append(cmd.name)
-        groups["Export"] += ["export-skel", "export-skeleton", "export-bvh"]
         for group, names in groups.items():
             sub = menu.findOrCreateSubmenu(group)
             for name in names:
@@ -194,7 +197,8 @@ class ArtBodyPlugin:
         parsed = parse_words([cmd.name, *_words(cmd, fields, answers)])
         result = run_parsed(session, parsed)
         self._status(api, result.message)
-        self._select(api, result.data.get("path"))
+        data = result.data
+        self._select(api, data.get("path") if isinstance(data, dict) and cmd.edits else None)
 
     def fields(self, api: Any, cmd: registry.Command) -> list[prompt.Field]:
         """The form of *cmd*, with defaults from usdview's selection and frame."""
@@ -206,6 +210,8 @@ class ArtBodyPlugin:
             if p.kind == "joint":
                 k = joint_params.index(p)
                 default = joints[k] if k < len(joints) else ""
+            elif p.name == "output" and cmd.name in OUTPUT_SUFFIX:
+                default = self._beside(api, OUTPUT_SUFFIX[cmd.name])
             elif p.name == "time":
                 frame = api.frame
                 if frame is not None and not frame.IsDefault():
@@ -267,48 +273,6 @@ class ArtBodyPlugin:
         root = api.stage.GetRootLayer()
         base = Path(root.realPath) if root.realPath else Path.cwd() / "stage.usda"
         return str(base.with_name(base.stem + suffix))
-
-    def _export_skel(self, api: Any) -> None:
-        from usd_artbody.stage.usdskel import export_usdskel
-
-        smooth = prompt.Field("smooth", "smooth", "bool", "smooth weights (up to 4 influences)")
-        got = self._ask_path(
-            api,
-            "Export UsdSkel",
-            self._beside(api, ".skel.usda"),
-            "a .usda/.usdc/.usdz file",
-            extra=(smooth,),
-        )
-        if got is None:
-            return
-        path, answers = got
-        out = export_usdskel(api.stage, path, smooth=_truthy(answers.get("smooth")))
-        self._status(api, f"exported the UsdSkel form to {out}")
-
-    def _export_skeleton(self, api: Any) -> None:
-        from usd_artbody.model.body import Body
-        from usd_artbody.model.skeleton_spec import spec_from_body
-        from usd_artbody.stage.authoring import atomic_output
-
-        path = self._ask_path(api, "Export Skeleton", self._beside(api, ".json"), "a .json file")
-        if path is None:
-            return
-        spec = spec_from_body(Body.find(api.stage))
-        with atomic_output(path) as tmp:
-            tmp.write_text(spec.dumps(), encoding="utf-8")
-        self._status(api, f"exported {len(spec.joints)} joints to {path}")
-
-    def _export_bvh(self, api: Any) -> None:
-        from usd_artbody.animation.bvh_motion import bvh_from_body
-        from usd_artbody.formats.bvh import write_bvh
-        from usd_artbody.model.body import Body
-
-        path = self._ask_path(api, "Export BVH", self._beside(api, ".bvh"), "a .bvh file")
-        if path is None:
-            return
-        bvh = bvh_from_body(Body.find(api.stage))
-        out = write_bvh(bvh, path)
-        self._status(api, f"exported {len(bvh.joints)} joints, {bvh.frame_count} frame(s) to {out}")
 
 
 def _window(api: Any) -> Any:
