@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from pxr import Usd
 
 from tests.conftest import run_cli
@@ -60,8 +61,33 @@ def test_ik_unreachable_reports_closest(human_stage: Path, tmp_path: Path) -> No
         "-o",
         out,
     )
-    assert r.code == 0 and "not reached" in r.out and "beyond reach" in r.out, r
+    # Not reached: exit 1, one line, nothing written.
+    assert r.code == 1 and r.out == "" and not out.exists(), r
+    assert r.err.count("\n") == 1 and "not reached" in r.err and "--closest" in r.err, r
+    # --closest keeps the closest pose; --json is the Result: reached, error, iterations.
+    r = run_cli(
+        "ik",
+        human_stage,
+        "--effector",
+        "r_wrist",
+        "--target",
+        "-3",
+        "1.45",
+        "0",
+        "--root",
+        "r_clavicle",
+        "-o",
+        out,
+        "--closest",
+        "--json",
+    )
+    assert r.code == 0, r
+    data = json.loads(r.out)
+    assert data["reached"] is False and data["iterations"] > 0
+    assert data["moved"] == ["r_clavicle", "r_shoulder", "r_elbow", "r_wrist"]
     end = _end(out, "r_wrist")
+    # The error is the distance left between the link end and the target.
+    assert data["error"] == pytest.approx(np.linalg.norm(end - [-3, 1.45, 0]), abs=1e-6)
     # Fully stretched toward the target: the arm's reach from the clavicle joint.
     assert end[0] < -0.8
 

@@ -62,8 +62,14 @@ def test_parse_and_canonical_lines() -> None:
     assert format_command("add-joint", p.params) == "add-joint --name 'l finger' --at 0 -0.001 2.5"
     assert parse_line("undo 3").count == 3 and format_command("redo", count=2) == "redo 2"
     assert parse_line("   # nothing") is None
-    with pytest.raises(CommandError, match="unknown command 'info'"):
-        parse_line("info")
+    with pytest.raises(CommandError, match="unknown command 'frobnicate'"):
+        parse_line("frobnicate")
+    # Values after options, as on the command line (intermixed).
+    p = parse_line("key l_elbow --time 10 -30")
+    assert p.params["values"] == [-30] and p.params["time"] == 10
+    # A read-only line and --json.
+    p = parse_line("fk --time 2 --json")
+    assert p.name == "fk" and p.params == {"time": 2} and p.json
     with pytest.raises(CommandError, match="pose: the following arguments are required"):
         parse_line("pose")
     with pytest.raises(CommandError, match="undo: takes an optional step count"):
@@ -137,7 +143,8 @@ def test_script_errors_name_the_line_and_write_nothing(human_stage: Path, tmp_pa
         ("rename #2 spine2\n\nrename chest head\n", "line 3: rename: a joint named 'head'"),
         ("delete #99\n", "line 1:"),
         ("pose l_elbow\n", "line 1: pose: the following arguments are required: VALUE"),
-        ("export-skel x.usda\n", "line 1: unknown command 'export-skel'"),
+        ("export-skel x.usda\n", "line 1: export-skel: the following arguments are required: -o"),
+        ("frobnicate\n", "line 1: unknown command 'frobnicate'"),
         ("rename #2 'x\n", "line 1: No closing quotation"),
         ("undo 2\n", "line 1: undo: only 1 step(s) to undo"),
         ("redo\n", "line 1: redo: nothing to redo"),

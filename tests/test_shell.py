@@ -86,7 +86,7 @@ def test_prompt_unsaved_edits_and_quit(human_stage: Path, tmp_path: Path) -> Non
 
 def test_completion(human_stage: Path) -> None:
     sh = Shell(human_stage, stdin=io.StringIO(""), stdout=io.StringIO())
-    assert sh.completions("re") == ["redo", "rename", "reparent"]
+    assert sh.completions("re") == ["redo", "rename", "render", "reparent"]
     assert "add-joint" in sh.completions("") and "history" in sh.completions("")
     assert sh.completions("pose l_e") == ["l_elbow"]
     assert sh.completions("pose #2") == ["#2", "#20"]
@@ -98,7 +98,7 @@ def test_completion(human_stage: Path) -> None:
     assert sh.completions("add-joint --type u") == ["universal"]
     assert sh.completions("add-joint --at 0 1 2 --parent r_wr") == ["r_wrist"]
     assert sh.completions("key l_knee 10 --interpolation ") == ["linear", "held", "cubic"]
-    assert sh.completions("help ren") == ["rename"]
+    assert sh.completions("help rena") == ["rename"]
     assert sh.completions("bogus x") == []
 
 

@@ -79,6 +79,7 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Pose >",
         "Animation >",
         "Binding >",
+        "Inspect >",
         "Export >",
         "---",
         "Undo",
@@ -87,7 +88,14 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Save",
         "Save As...",
     ]
-    assert host.items("ArtBody", "Export") == ["UsdSkel...", "Skeleton JSON...", "BVH..."]
+    assert host.items("ArtBody", "Inspect") == ["Joint Tree...", "World Positions...", "Validate..."]
+    assert host.items("ArtBody", "Export") == [
+        "UsdSkel...",
+        "Meshes...",
+        "Skeleton JSON...",
+        "BVH...",
+        "Picture...",
+    ]
     for cmd in all_commands():  # one command plugin per registry command
         plugin = host.registry.getCommandPlugin(f"ArtBody.{cmd.name}")
         assert plugin is not None and plugin.description == cmd.help
@@ -202,6 +210,19 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     assert Usd.Stage.Open(str(tmp_path / "skel.usda")).GetPrimAtPath("/Human/Skel")
     assert len(json.loads((tmp_path / "s.json").read_text())["joints"]) == 20
     assert (tmp_path / "m.bvh").read_text().startswith("HIERARCHY")
+    glb = tmp_path / "m.glb"
+    run(("Export", "Meshes..."), {"output": str(glb)}, expect="triangles")
+    import trimesh
+
+    assert len(trimesh.load(str(glb), force="scene").geometry) > 0
+    run(("Export", "Picture..."), {"output": str(tmp_path / "p.png")}, expect="rendered")
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The read-only commands: results in the status bar, the stage and its journal untouched.
+    before = host.stage.GetRootLayer().ExportToString()
+    run(("Inspect", "Joint Tree..."), {}, expect="/Human  body, 20 joints")
+    run(("Inspect", "World Positions..."), {}, expect="#1    pelvis")
+    run(("Inspect", "Validate..."), {}, expect="error(s)")
+    assert host.stage.GetRootLayer().ExportToString() == before
     # Undo, Redo, Save, Save As.
     text = host.stage.GetRootLayer().ExportToString()
     run(("Undo",), {}, expect="undid delete")

@@ -25,12 +25,14 @@ def report(message: str) -> None:
         _reporter(message)
 
 
-def stderr_reporter(stream=None, after: float = QUIET_SECONDS) -> Callable[[str], None]:
+def stderr_reporter(stream=None, after: float | None = None) -> Callable[[str], None]:
     """A reporter printing ``[  1.2s] message`` lines, the time since it was made.
 
-    Lines reported in the first *after* seconds are held back; the first report after that
-    prints them (with their own times) and every later report prints at once.
+    Lines reported in the first *after* seconds (default :data:`QUIET_SECONDS`) are held back;
+    the first report after that prints them (with their own times) and every later report
+    prints at once. Work done sooner prints nothing.
     """
+    after = QUIET_SECONDS if after is None else after
     start = time.perf_counter()
     held: list[str] = []
 

@@ -22,7 +22,7 @@ def _output(metavar: str, help: str = "the file to write") -> Param:
 
 
 def _written(out: Path | str, what: str, **data) -> Result:
-    return Result(f"{out}: {what}", {"output": str(out), **data})
+    return Result(f"exported {what} to {out}", {"output": str(out), **data})
 
 
 @command(
@@ -46,7 +46,7 @@ def export_skel(ctx, output: str, smooth: bool) -> Result:
     from usd_artbody.stage.usdskel import export_usdskel
 
     out = export_usdskel(ctx.stage, output, smooth=bool(smooth))
-    return _written(out, "UsdSkel form" + (" (smooth weights)" if smooth else ""))
+    return _written(out, "the UsdSkel form" + (" (smooth weights)" if smooth else ""))
 
 
 @command(
@@ -189,4 +189,4 @@ def render(
             raise CommandError(f"render: {PICTURES_NEED}") from None
         raise
     what = f"frames {span[0]}..{span[1]}" if span else "one picture"
-    return _written(out, f"rendered ({what})", frames=list(span) if span else None)
+    return Result(f"rendered {what} to {out}", {"output": str(out), "frames": span})

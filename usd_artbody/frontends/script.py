@@ -220,7 +220,9 @@ def _value_words(p: registry.Param, value: Any) -> list[str]:
 
 
 def _is_default(p: registry.Param, value: Any) -> bool:
-    if value is None or (p.kind == "bool" and not value):
+    if p.kind == "bool":
+        return value is None or bool(value) == bool(p.default)
+    if value is None:
         return True
     if p.kind in ("floats", "limits") and len(value) == 0 and not p.required:
         return True
@@ -244,8 +246,8 @@ def format_command(name: str, params: dict[str, Any] | None = None, count: int =
     for p in cmd.params:
         if p.positional or _is_default(p, params.get(p.name)):
             continue
-        if p.kind == "bool":
-            words.append(p.flag)
+        if p.kind == "bool":  # on by default: --no-FLAG turns it off
+            words.append("--no-" + p.flag[2:] if p.default else p.flag)
             continue
         values = _value_words(p, params[p.name])
         if len(values) == 1 and values[0].startswith("-") and p.kind not in _NUMERIC:
