@@ -4,10 +4,9 @@ a second."""
 
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
-
-import io
 
 import pytest
 

@@ -88,7 +88,8 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Save",
         "Save As...",
     ]
-    assert host.items("ArtBody", "Inspect") == ["Joint Tree...", "World Positions...", "Validate..."]
+    inspect = ["Joint Tree...", "World Positions...", "Validate..."]
+    assert host.items("ArtBody", "Inspect") == inspect
     assert host.items("ArtBody", "Export") == [
         "UsdSkel...",
         "Meshes...",
