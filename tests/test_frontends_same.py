@@ -7,6 +7,7 @@ usdview (the stand-in host, through the ArtBody menu with a prompt function)."""
 from __future__ import annotations
 
 import io
+import json
 import shlex
 from pathlib import Path
 
@@ -15,7 +16,7 @@ from pxr import Sdf
 
 from tests import usdview_standin
 from tests.conftest import run_cli
-from usd_artbody.commands import Editor
+from usd_artbody.commands import Editor, registry
 
 REPO = Path(__file__).resolve().parents[1]
 CLIP = REPO / "examples" / "bvh" / "clip.bvh"  # a BVH walk with its joint-name map
@@ -175,3 +176,73 @@ def test_five_front_ends_give_the_same_root_layer(tmp_path: Path, usdview_host) 
 @pytest.fixture(scope="module")
 def usdview_host():
     return usdview_standin.host()
+
+
+# -- read-only and export commands: one Result, the same JSON in every front end ---------------
+READ_ONLY = [
+    ("info", ["--time", "3"]),
+    ("fk", ["--time", "3"]),
+    ("check", ["--warnings"]),
+    ("export-skeleton", ["-o", "{tmp}/s.json"]),
+    ("export-bvh", ["-o", "{tmp}/m.bvh"]),
+]
+
+
+def _docs(text: str) -> list:
+    """The JSON documents printed one after another in *text* (other lines skipped)."""
+    decoder, docs, i = json.JSONDecoder(), [], 0
+    while i < len(text):
+        if text[i] in "[{":
+            doc, i = decoder.raw_decode(text, i)
+            docs.append(doc)
+        else:
+            i = text.find("\n", i) + 1 or len(text)
+    return docs
+
+
+@pytest.mark.parametrize("name,words", READ_ONLY, ids=[n for n, _ in READ_ONLY])
+def test_read_only_results_same_json_everywhere(tmp_path: Path, name: str, words: list) -> None:
+    from pxr import Usd
+
+    from usd_artbody.frontends.shell import Shell
+
+    stage = tmp_path / "h.usda"
+    assert run_cli("new", stage).code == 0
+    assert run_cli("key", stage, "l_elbow", "--time", "3", "-30", "--in-place").code == 0
+    words = [w.format(tmp=tmp_path) for w in words]
+    before = stage.read_text()
+    params = registry.parse_words(registry.get(name), words)
+    api = Editor(Usd.Stage.Open(str(stage))).run(name, **params).to_json()
+    r = run_cli(name, stage, *words, "--json")
+    assert r.code == 0, r
+    cli = json.loads(r.out)
+    script = tmp_path / "read.artbody"
+    script.write_text(shlex.join([name, *words, "--json"]) + "\n")
+    r = run_cli("run", stage, script)
+    assert r.code == 0 and "not changed" in r.out, r
+    (from_script,) = _docs(r.out)
+    out = io.StringIO()
+    line = shlex.join([name, *words, "--json"])
+    Shell(stage, stdin=io.StringIO(line + "\nquit\n"), stdout=out, stderr=io.StringIO()).run()
+    (from_shell,) = _docs(out.getvalue())
+    assert api == cli == from_script == from_shell
+    assert stage.read_text() == before  # read-only: the stage is not written
+    # One value against an independent reference each.
+    if name == "info":
+        elbow = next(j for j in api["joints"] if j["name"] == "l_elbow")
+        assert len(api["joints"]) == 20 and elbow["dofs"][0]["value"] == pytest.approx(-30)
+    elif name == "fk":
+        from pxr import UsdGeom
+
+        opened = Usd.Stage.Open(str(stage))  # kept: a prim of a dropped stage is invalid
+        cache = UsdGeom.XformCache(3)
+        for row in api:
+            world = cache.GetLocalToWorldTransform(opened.GetPrimAtPath(row["path"]))
+            assert row["origin"] == pytest.approx(list(world.ExtractTranslation()), abs=1e-6)
+    elif name == "check":
+        assert api == {"errors": 0, "warnings": len(api["issues"]), "issues": api["issues"]}
+    elif name == "export-skeleton":
+        written = json.loads((tmp_path / "s.json").read_text())
+        assert api["joints"] == len(written["joints"]) == 20
+    else:
+        assert (tmp_path / "m.bvh").read_text().count("JOINT") + 1 == api["joints"] == 20
