@@ -17,6 +17,8 @@ from pxr import Usd, UsdGeom
 from tests.conftest import run_cli
 from usd_artbody.stage.validation import validate
 
+REPO = Path(__file__).resolve().parents[1]
+
 
 def test_new_info_json_contract(human_stage: Path) -> None:
     r = run_cli("info", human_stage, "--json")
@@ -248,3 +250,81 @@ def test_console_script_runs_in_a_subprocess(tmp_path: Path) -> None:
         timeout=120,
     )
     assert r.returncode == 1 and "Traceback" not in r.stderr
+
+
+def test_values_before_or_after_options(human_stage: Path, tmp_path: Path) -> None:
+    out = tmp_path / "k.usda"
+    r = run_cli("key", human_stage, "l_elbow", "--time", "10", "-30", "-o", out)
+    assert r.code == 0, r
+    r2 = run_cli("key", human_stage, "l_elbow", "-30", "--time", "10", "-o", tmp_path / "k2.usda")
+    assert r2.code == 0, r2
+    for path in (out, tmp_path / "k2.usda"):
+        info = json.loads(run_cli("info", path, "--time", "10", "--json").out)
+        elbow = next(j for j in info["joints"] if j["name"] == "l_elbow")
+        assert elbow["dofs"][0]["value"] == pytest.approx(-30)
+
+
+def _read_only_dir(path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A folder nobody may write in. Root writes anyway: then the temporary file the writer
+    makes there fails as the system would fail it (EACCES naming the hidden temp file)."""
+    import errno
+    import tempfile
+
+    path.mkdir()
+    path.chmod(0o555)
+    if os.access(path, os.W_OK):
+        real = tempfile.mkstemp
+
+        def refuse(*args, dir=None, prefix="", suffix="", **kw):
+            if dir is not None and Path(dir).resolve() == path.resolve():
+                name = str(Path(dir) / f"{prefix}x1y2z3{suffix}")
+                raise PermissionError(errno.EACCES, "Permission denied", name)
+            return real(*args, dir=dir, prefix=prefix, suffix=suffix, **kw)
+
+        monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    return path
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("export-bvh", "{stage}", "-o", "{out}"),
+        ("pose", "{stage}", "l_elbow", "-20", "-o", "{out}"),
+    ],
+    ids=["export", "edit"],
+)
+def test_unwritable_output_is_one_line_naming_it(
+    human_stage: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: tuple
+) -> None:
+    folder = _read_only_dir(tmp_path / "ro", monkeypatch)
+    out = folder / ("m.bvh" if args[0] == "export-bvh" else "p.usda")
+    try:
+        r = run_cli(*(a.format(stage=human_stage, out=out) for a in args))
+    finally:
+        folder.chmod(0o755)
+    assert r.code == 1 and r.out == "", r
+    assert r.err.count("\n") == 1 and f"{out}: cannot write (Permission denied)" in r.err, r
+    assert ".tmp" not in r.err and "internal error" not in r.err
+    assert list(folder.iterdir()) == []
+
+
+def test_python_warnings_are_one_line(tmp_path: Path) -> None:
+    # --from-file is the old spelling of --from: it still works, with one warning line.
+    r = run_cli("new", tmp_path / "a.usda", "--from-file", REPO / "examples" / "arm.json")
+    assert r.code == 0, r
+    assert r.err == "artbody: warning: --from-file is deprecated: use --from\n", r
+    r = run_cli("new", tmp_path / "b.usda", "--from", REPO / "examples" / "arm.json")
+    assert r.code == 0 and r.err == "", r
+    assert (tmp_path / "a.usda").read_text() == (tmp_path / "b.usda").read_text()
+
+
+def test_messages_name_flags_not_keywords(tmp_path: Path) -> None:
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "outside.iv").write_text("#Inventor V2.1 ascii\n\nCube { }\n")
+    model = tmp_path / "sub" / "model.iv"
+    model.write_text('#Inventor V2.1 ascii\n\nSeparator { File { name "../outside.iv" } }\n')
+    r = run_cli("import", model, "-o", tmp_path / "m.usda")
+    assert r.code == 1 and r.err.count("\n") == 1, r
+    assert "--allow-outside" in r.err and "allow_outside" not in r.err, r
+    r = run_cli("import", model, "-o", tmp_path / "m.usda", "--allow-outside")
+    assert r.code == 0, r

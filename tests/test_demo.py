@@ -53,3 +53,23 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         np.testing.assert_allclose(body.joint(name).dof_values(0), 0, atol=1e-6)
         np.testing.assert_allclose(body.joint(name).dof_values(48), 0, atol=1e-6)
         assert np.abs(body.joint(name).dof_values(60)).max() > 1  # moved by the reach
+
+
+def test_demo_without_matplotlib(tmp_path: Path, monkeypatch) -> None:
+    import sys
+
+    # As after a plain 'pip install usd-artbody' (no render extra): matplotlib cannot import.
+    for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    out = tmp_path / "demo"
+    r = run_cli("demo", "-o", out)
+    assert r.code == 0, r
+    assert r.err == 'artbody: note: pictures need matplotlib: pip install "usd-artbody[render]"\n'
+    for name in ("mannequin.usda", "demo.usda", "demo.usdz", "binding_report.json"):
+        assert (out / name).stat().st_size > 0, name
+    assert not list(out.glob("*.png")) and not list(out.glob("*.gif"))
+    assert validate(Usd.Stage.Open(str(out / "demo.usda"))) == []
+    # 'render' says the same in one line.
+    r = run_cli("render", out / "demo.usda", "-o", tmp_path / "p.png")
+    assert r.code == 1 and r.err.count("\n") == 1 and "usd-artbody[render]" in r.err, r
