@@ -363,3 +363,15 @@ def test_usdview_plugin_path() -> None:
     lines = r.out.splitlines()
     assert lines[0].startswith("export PXR_PLUGINPATH_NAME=") and folders[0] in lines[0]
     assert lines[1].startswith("export PYTHONPATH=")
+
+
+def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.Usdviewq
+    from usd_artbody.commands import registry
+    from usd_artbody.frontends.usdview import prompt
+    from usd_artbody.frontends.usdview.actions import _words
+
+    cmd = registry.get("render")
+    fields = [prompt.Field(p.name, p.name, p.kind, p.help) for p in cmd.params]
+    for answer, want in (("", False), ("1", True)):
+        words = _words(cmd, fields, {"output": "p.png", "skeleton": answer})
+        assert registry.parse_words(cmd, words)["skeleton"] is want, words

@@ -471,9 +471,9 @@ def test_combo_boxes_and_check_boxes(open_host, window, human_stage: Path) -> No
         host,
         "Export",
         "UsdSkel...",
-        steps=(fill("ArtBody: Export UsdSkel", window, {"output": str(out), "smooth": True}),),
+        steps=(fill("ArtBody: UsdSkel", window, {"output": str(out), "smooth": True}),),
     )
-    assert status == f"ArtBody: exported the UsdSkel form to {out}", status
+    assert status == f"ArtBody: exported the UsdSkel form (smooth weights) to {out}", status
     assert Usd.Stage.Open(str(out)).GetPrimAtPath("/Human/Skel")
 
 

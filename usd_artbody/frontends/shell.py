@@ -253,7 +253,10 @@ class Shell(cmd.Cmd):
         c = next((c for c in editing_commands() if c.name == head), None)
         if c is not None and self.time is not None:
             has_time = any(p.name == "time" and not p.positional for p in c.params)
-            given = any(w == "--time" or w.startswith("--time=") for w in words[1:])
+            given = any(  # a time, or render's frame range instead of one
+                w in ("--time", "--frames") or w.startswith(("--time=", "--frames="))
+                for w in words[1:]
+            )
             if has_time and not given:
                 words = [*words, "--time", format_number(self.time)]
         result = run_parsed(self.session, parse_words(words), strict=False)

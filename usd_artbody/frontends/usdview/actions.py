@@ -313,8 +313,8 @@ def _words(cmd: registry.Command, fields: list[prompt.Field], answers: dict[str,
         p = by_name[f.name]
         value = answers.get(f.name, f.default)
         if p.kind == "bool":
-            if _truthy(value):
-                options.append(p.flag)
+            if _truthy(value) != bool(p.default):  # on by default: --no-FLAG turns it off
+                options.append(p.flag if _truthy(value) else "--no-" + p.flag[2:])
             continue
         words = _answer_words(p, value)
         if not words:
