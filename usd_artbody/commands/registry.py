@@ -194,7 +194,8 @@ def add_arguments(parser: argparse.ArgumentParser, cmd: Command) -> None:
         if p.metavar:
             kw["metavar"] = p.metavar
         if p.kind == "bool":
-            kw["action"] = "store_true"
+            # A flag that is on by default reads --x / --no-x.
+            kw["action"] = argparse.BooleanOptionalAction if p.default else "store_true"
         elif p.kind in ("float",):
             kw["type"] = float
         elif p.kind == "int":
