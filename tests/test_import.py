@@ -3,6 +3,7 @@ provenance; checked against the readers' own facesets and USD's bounding boxes."
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -146,8 +147,9 @@ def test_import_obj_and_gltf(tmp_path: Path) -> None:
     for src, n in ((data / "meshes" / "groups.obj", None), (data / "gltf" / "CesiumMan.glb", 1)):
         out = tmp_path / f"{src.stem}.usda"
         if src.suffix == ".obj":  # the CLI says the file's polyline is skipped
-            with pytest.warns(MeshWarning, match=r"groups.obj:line 32: skipped 'l' statements"):
-                r = run_cli("import", src, "-o", out)
+            r = run_cli("import", src, "-o", out)  # the warning as one line on stderr
+            assert r.err.startswith("artbody: warning: ") and r.err.count("\n") == 1, r
+            assert re.search(r"groups.obj:line 32: skipped 'l' statements", r.err), r
         else:
             r = run_cli("import", src, "-o", out)
         assert r.code == 0, r

@@ -82,9 +82,10 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
     bound = tmp_path / "bound.usda"
     from usd_artbody.formats.usd_meshes import UsdMeshWarning
 
-    with pytest.warns(UsdMeshWarning, match=r"skipped 1 BasisCurves prim\(s\), first /Root/Curves"):
-        r = run_cli("bind", src, "--skeleton", src, "-o", bound)
+    r = run_cli("bind", src, "--skeleton", src, "-o", bound)  # the warning: one stderr line
     assert r.code == 0, r
+    assert UsdMeshWarning.__name__ and r.err.startswith("artbody: warning: "), r
+    assert "skipped 1 BasisCurves prim(s), first /Root/Curves" in r.err and r.err.count("\n") == 1
     assert validate(Usd.Stage.Open(str(bound))) == []
 
 
