@@ -79,6 +79,7 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Pose >",
         "Animation >",
         "Binding >",
+        "Inspect >",
         "Export >",
         "---",
         "Undo",
@@ -87,7 +88,15 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Save",
         "Save As...",
     ]
-    assert host.items("ArtBody", "Export") == ["UsdSkel...", "Skeleton JSON...", "BVH..."]
+    inspect = ["Joint Tree...", "World Positions...", "Validate..."]
+    assert host.items("ArtBody", "Inspect") == inspect
+    assert host.items("ArtBody", "Export") == [
+        "UsdSkel...",
+        "Meshes...",
+        "Skeleton JSON...",
+        "BVH...",
+        "Picture...",
+    ]
     for cmd in all_commands():  # one command plugin per registry command
         plugin = host.registry.getCommandPlugin(f"ArtBody.{cmd.name}")
         assert plugin is not None and plugin.description == cmd.help
@@ -202,6 +211,19 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     assert Usd.Stage.Open(str(tmp_path / "skel.usda")).GetPrimAtPath("/Human/Skel")
     assert len(json.loads((tmp_path / "s.json").read_text())["joints"]) == 20
     assert (tmp_path / "m.bvh").read_text().startswith("HIERARCHY")
+    glb = tmp_path / "m.glb"
+    run(("Export", "Meshes..."), {"output": str(glb)}, expect="triangles")
+    import trimesh
+
+    assert len(trimesh.load(str(glb), force="scene").geometry) > 0
+    run(("Export", "Picture..."), {"output": str(tmp_path / "p.png")}, expect="rendered")
+    assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The read-only commands: results in the status bar, the stage and its journal untouched.
+    before = host.stage.GetRootLayer().ExportToString()
+    run(("Inspect", "Joint Tree..."), {}, expect="/Human  body, 20 joints")
+    run(("Inspect", "World Positions..."), {}, expect="#1    pelvis")
+    run(("Inspect", "Validate..."), {}, expect="error(s)")
+    assert host.stage.GetRootLayer().ExportToString() == before
     # Undo, Redo, Save, Save As.
     text = host.stage.GetRootLayer().ExportToString()
     run(("Undo",), {}, expect="undid delete")
@@ -341,3 +363,15 @@ def test_usdview_plugin_path() -> None:
     lines = r.out.splitlines()
     assert lines[0].startswith("export PXR_PLUGINPATH_NAME=") and folders[0] in lines[0]
     assert lines[1].startswith("export PYTHONPATH=")
+
+
+def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.Usdviewq
+    from usd_artbody.commands import registry
+    from usd_artbody.frontends.usdview import prompt
+    from usd_artbody.frontends.usdview.actions import _words
+
+    cmd = registry.get("render")
+    fields = [prompt.Field(p.name, p.name, p.kind, p.help) for p in cmd.params]
+    for answer, want in (("", False), ("1", True)):
+        words = _words(cmd, fields, {"output": "p.png", "skeleton": answer})
+        assert registry.parse_words(cmd, words)["skeleton"] is want, words
