@@ -1,43 +1,48 @@
-"""Benchmark the Inventor reader against SGI's ivcat on the same files.
+"""Inventor reading: ours (``load_inventor``) vs Coin's reader in process, on the same files.
 
-Reads, in this process, robots/robotcop.iv (binary, from Debian's inventor-data), ivcat's ASCII
-rendition of it, and a generated ASCII IndexedFaceSet of about 1,000,000 triangles (and ivcat's
-binary rendition of that), and times ``ivcat`` converting each of the same files (a whole
-process, output discarded). Best of a few runs each. The last line printed is::
+Peer: Coin 4 (Debian's ``python3-pivy``) reading each file with ``SoDB.readAll`` and visiting
+every shape with a C++ traversal (``SoGetPrimitiveCountAction``), run in a
+``/usr/bin/python3`` child (pivy is built for that interpreter) that times itself with the
+same helper, warm-up and number of runs as our side (``timing.measure``) and reports JSON.
+Ours: ``load_inventor`` in this process (parse, traverse, FaceSets out). Both must count the
+same triangles and the same world bounding box. SGI's ``ivcat`` converting each file (a whole
+process) is printed for the record only.
 
-    RESULT inventor ratio=<ours / ivcat for the 1M-triangle ASCII file>
+Files: robots/robotcop.iv (binary, Debian's inventor-data), ivcat's ASCII form of it, and a
+generated ASCII IndexedFaceSet of about 1,000,000 triangles and its binary form (``--quick``:
+a 20,000-triangle grid). Targets (issue 11): <= 1.5x Coin on robotcop binary, <= 1.0x on the
+1M ASCII file.
 
-Run: ``python benchmarks/bench_inventor.py [--runs N]``.
+Run:  python benchmarks/bench_inventor.py [--quick]
+Last line:  RESULT inventor robotcop_binary=<ours/coin> grid_ascii=<ours/coin>
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import shutil
 import subprocess
 import sys
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
 import numpy as np
 
+from timing import Timing, fail, machine, measure, repeats, require
 from usd_artbody.formats.inventor import InventorWarning, load_inventor
 
+HERE = Path(__file__).resolve().parent
 ROBOTCOP = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
+SYSTEM_PYTHON = "/usr/bin/python3"
 
 
 def write_grid(path: Path, side: int = 708) -> int:
-    """Write an ASCII IndexedFaceSet: a side x side grid of points, 2 triangles per cell.
-
-    Formatted as ivcat writes (one value per line, commas, 6 significant digits).
-
-    Returns
-    -------
-    int
-        The number of triangles.
-    """
+    """Write an ASCII IndexedFaceSet: a side x side grid of points, 2 triangles per cell,
+    formatted as ivcat writes (one value per line, commas, 6 significant digits). Returns the
+    number of triangles."""
     ys, xs = np.mgrid[0:side, 0:side]
     x, y = xs.ravel() * 0.01, ys.ravel() * 0.01
     z = np.sin(xs.ravel() * 0.1) * np.cos(ys.ravel() * 0.1)
@@ -59,69 +64,108 @@ def write_grid(path: Path, side: int = 708) -> int:
     return len(triangles)
 
 
-def best_of(runs: int, action) -> float:
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        action()
-        times.append(time.perf_counter() - start)
-    return min(times)
-
-
-def time_ours(path: Path, runs: int) -> tuple[float, int]:
+def ours(path: Path, repeat: int) -> tuple[Timing, int, np.ndarray]:
+    """Our timing, triangle count and world bounds (lo, hi) of *path*."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", InventorWarning)
-        facesets = load_inventor(path)  # warm up imports and caches
-        seconds = best_of(runs, lambda: load_inventor(path))
-    return seconds, sum(fs.triangle_count() for fs in facesets)
+        timing = measure(lambda: load_inventor(path), repeat=repeat)
+        facesets = load_inventor(path)
+    box = np.array([f.bounds() for f in facesets if f.face_count])
+    return (
+        timing,
+        sum(f.triangle_count() for f in facesets),
+        np.array([box[:, 0].min(0), box[:, 1].max(0)]),
+    )
 
 
-def time_ivcat(ivcat: str, path: Path, runs: int) -> float:
-    def convert() -> None:
-        subprocess.run([ivcat, str(path)], stdout=subprocess.DEVNULL, check=True)
+def coin(paths: list[Path], repeat: int) -> dict[str, dict]:
+    """Coin's report per file (see coin_peer.py)."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "PYTHONPATH")}
+    cmd = [SYSTEM_PYTHON, str(HERE / "coin_peer.py"), "--repeat", str(repeat)]
+    proc = subprocess.run(
+        cmd + [str(p) for p in paths], capture_output=True, text=True, env=env, cwd=HERE
+    )
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+        fail(f"Coin peer ({SYSTEM_PYTHON} coin_peer.py) failed: {last}")
+    return json.loads(proc.stdout)
 
-    return best_of(runs, convert)
+
+def ivcat_time(ivcat: str, path: Path, repeat: int) -> Timing:
+    """ivcat converting *path* to ASCII as a whole process (for the record only)."""
+    return measure(
+        lambda: subprocess.run([ivcat, str(path)], stdout=subprocess.DEVNULL, check=True),
+        repeat=repeat,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=5, help="runs per timing (best is kept)")
+    parser.add_argument("--quick", action="store_true", help="a 20k-triangle grid, 3 runs")
+    parser.add_argument("--repeat", type=int, help="timed runs per file and side")
     args = parser.parse_args(argv)
+    repeat = args.repeat or repeats(args.quick)
     ivcat = shutil.which("ivcat")
-    if ivcat is None or not ROBOTCOP.is_file():
-        print("needs ivcat (inventor-clients) and robotcop.iv (inventor-data)", file=sys.stderr)
-        return 1
+    require(ROBOTCOP.is_file(), f"{ROBOTCOP}: missing (apt-get install inventor-data)")
+    require(ivcat is not None, "ivcat: missing (apt-get install inventor-clients)")
+    require(Path(SYSTEM_PYTHON).is_file(), f"{SYSTEM_PYTHON}: missing (python3-pivy needs it)")
+    print(machine())
     with tempfile.TemporaryDirectory() as tmp:
         tmp_dir = Path(tmp)
         robot_ascii = tmp_dir / "robotcop_ascii.iv"
         with open(robot_ascii, "wb") as f:
             subprocess.run([ivcat, str(ROBOTCOP)], stdout=f, check=True)
-        grid = tmp_dir / "grid_1m_ascii.iv"
-        triangles = write_grid(grid)
-        grid_binary = tmp_dir / "grid_1m_binary.iv"
+        grid = tmp_dir / "grid_ascii.iv"
+        triangles = write_grid(grid, side=101 if args.quick else 708)
+        grid_binary = tmp_dir / "grid_binary.iv"
         with open(grid_binary, "wb") as f:
             subprocess.run([ivcat, "-b", str(grid)], stdout=f, check=True)
         cases = [
-            ("robotcop.iv (binary)", ROBOTCOP, args.runs * 4),
-            ("robotcop.iv (ivcat ASCII)", robot_ascii, args.runs * 4),
-            (f"grid {triangles:,} triangles (ASCII)", grid, args.runs),
-            (f"grid {triangles:,} triangles (binary)", grid_binary, args.runs),
+            ("robotcop_binary", "robotcop.iv (binary)", ROBOTCOP),
+            ("robotcop_ascii", "robotcop.iv (ivcat ASCII)", robot_ascii),
+            ("grid_ascii", f"grid {triangles:,} triangles (ASCII)", grid),
+            ("grid_binary", f"grid {triangles:,} triangles (binary)", grid_binary),
         ]
-        header = ("file", "MB", "triangles", "ours s", "ivcat s", "ratio")
-        print("{:38s} {:>6s} {:>10s} {:>8s} {:>8s} {:>6s}".format(*header))
-        ratio = float("nan")
-        for label, path, runs in cases:
-            ours, tris = time_ours(path, runs)
-            theirs = time_ivcat(ivcat, path, runs)
-            size = path.stat().st_size / 1e6
-            print(
-                f"{label:38s} {size:6.1f} {tris:10,d} {ours:8.3f} {theirs:8.3f} "
-                f"{ours / theirs:6.2f}"
+        peer = coin([p for _, _, p in cases], repeat)
+        head = ("file", "MB", "triangles", "ours ms", "Coin ms", "ours/Coin", "ivcat ms")
+        print("{:36s} {:>6s} {:>10s} {:>10s} {:>10s} {:>9s} {:>9s}".format(*head))
+        ratios = {}
+        for key, label, path in cases:
+            t_ours, tris, box = ours(path, repeat)
+            report = peer[str(path)]
+            t_coin = Timing.from_json(report["timing"])
+            require(
+                tris == report["triangles"],
+                f"{path}: ours {tris} triangles, Coin {report['triangles']}",
             )
-            if path == grid:
-                ratio = ours / theirs
-    print("ours: load_inventor in this process, best of runs; ivcat: whole process, best of runs")
-    print(f"RESULT inventor ratio={ratio:.3f}")
+            scale = float(np.abs(box).max())
+            err = float(np.abs(box - np.array(report["bounds"])).max())
+            require(err <= 1e-5 * scale, f"{path}: bounding boxes differ by {err:.3g}")
+            t_ivcat = ivcat_time(ivcat, path, repeat)
+            ratios[key] = t_ours.median / t_coin.median
+            print(
+                f"{label:36s} {path.stat().st_size / 1e6:6.1f} {tris:10,d} "
+                f"{t_ours.median * 1e3:10.2f} {t_coin.median * 1e3:10.2f} {ratios[key]:9.2f} "
+                f"{t_ivcat.median * 1e3:9.1f}"
+            )
+            print(
+                f"{'':36s} {'best':>17s} {t_ours.best * 1e3:10.2f} {t_coin.best * 1e3:10.2f} "
+                f"{t_ours.best / t_coin.best:9.2f} {t_ivcat.best * 1e3:9.1f}"
+            )
+    print(
+        f"medians (best below) of {repeat} runs after 1 warm-up, both sides; triangle counts "
+        "and bounding boxes agree; ivcat (a whole process) for the record only"
+    )
+    print(
+        f"targets: robotcop binary <= 1.5x Coin ({ratios['robotcop_binary']:.2f}x: "
+        f"{'met' if ratios['robotcop_binary'] <= 1.5 else 'NOT met'}); 1M ASCII <= 1.0x "
+        f"({ratios['grid_ascii']:.2f}x{'' if not args.quick else ', quick grid'}: "
+        f"{'met' if ratios['grid_ascii'] <= 1.0 else 'NOT met'})"
+    )
+    print(
+        f"RESULT inventor robotcop_binary={ratios['robotcop_binary']:.2f} "
+        f"grid_ascii={ratios['grid_ascii']:.2f}"
+    )
     return 0
 
 
