@@ -1,30 +1,40 @@
-"""Forward kinematics: ours (batched over frames) vs Pixar's UsdSkel (per frame).
+"""Forward kinematics: ours vs Pixar's UsdSkel, two pairs doing the same work.
 
-A 100-joint tree with a 10,000-frame animation is authored once as UsdSkel (Skeleton +
-SkelAnimation, time-sampled arrays). UsdSkel's ``SkeletonQuery.ComputeJointWorldTransforms``
-then runs frame by frame (as a client of UsdSkel would); ours propagates all frames at once
-from the same local transforms (``kinematics.fk.propagate_rigid``, float32 and float64). Both
-must agree. Also timed: one 20-joint pose (the human20 template) through ``Rig``.
+1. **From in-memory arrays.** The same random local rotations and translations of a 100-joint
+   tree over F frames, as a client holds them: numpy ``(F, n, 4)`` quaternions (x, y, z, w,
+   UsdSkel's order) and ``(F, n, 3)`` translations, float32. UsdSkel's compute on its best
+   path: ``UsdSkel.MakeTransforms`` + ``UsdSkel.ConcatJointTransforms`` frame by frame, from
+   ``Vt`` arrays made beforehand (untimed, its native input). Ours:
+   ``kinematics.fk.propagate_rigid_frames`` from the numpy arrays, the conversion to our
+   structure-of-arrays layout included.
+2. **End to end from each side's own animated stage.** UsdSkel: a Skeleton + SkelAnimation
+   (time-sampled arrays), ``SkeletonQuery.ComputeJointSkelTransforms`` frame by frame. Ours: a
+   body of the same tree whose joints carry ``xformOp:orient`` / ``xformOp:translate`` time
+   samples (written by ``animation.keys.write_samples``), read back per attribute (the
+   strongest spec's whole time-sample map in one call) and propagated.
 
-Run:  python benchmarks/bench_fk.py [--frames N]
-Last line:  RESULT fk ratio=<usdskel_time/ours>
+Both sides of a pair are timed by ``timing.measure`` (same warm-up and runs; median and best)
+and must agree (world rotation and position of every joint on sampled frames). Also timed, for
+the record: one 20-joint pose through ``Rig`` (target <= 30 us). Target (issue 2): ours >= 5x.
+
+Run:  python benchmarks/bench_fk.py [--quick] [--joints N] [--frames F]
+Last line:  RESULT fk arrays=<usdskel/ours> stage=<usdskel/ours>
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import time
+import sys
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt
+from pxr import Sdf, Usd, UsdGeom, UsdSkel, Vt
+from timing import machine, measure, pair, repeats, require
 
-import usd_artbody  # noqa: F401
+from usd_artbody.animation.keys import write_samples
 from usd_artbody.kinematics import fk
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import quat_normalize, quat_to_matrix
-from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec, build_body, load_template
 
 
 def make_tree(n: int, rng: np.random.Generator) -> np.ndarray:
@@ -40,162 +50,207 @@ def make_tree(n: int, rng: np.random.Generator) -> np.ndarray:
     return np.array(parents)
 
 
-def author_usdskel(path: str, parents: np.ndarray, q: np.ndarray, t: np.ndarray) -> Usd.Stage:
-    """Skeleton + SkelAnimation with per-frame rotation/translation/scale arrays."""
-    frames, n = q.shape[:2]
-    stage = Usd.Stage.CreateNew(path)
+def joint_paths(parents: np.ndarray) -> list[str]:
+    names: list[str] = []
+    for i, p in enumerate(parents):
+        names.append(f"j{i}" if p < 0 else f"{names[p]}/j{i}")
+    return names
+
+
+def usdskel_stage(parents: np.ndarray, qxyzw: np.ndarray, t: np.ndarray) -> Usd.Stage:
+    """Skeleton + SkelAnimation with per-frame rotation/translation arrays (scales constant)."""
+    frames, n = qxyzw.shape[:2]
+    stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, "Y")
     root = UsdSkel.Root.Define(stage, "/Root")
     stage.SetDefaultPrim(root.GetPrim())
-    names = []
-    for i, p in enumerate(parents):
-        names.append(f"j{i}" if p < 0 else f"{names[p]}/j{i}")
+    names = Vt.TokenArray(joint_paths(parents))
     skel = UsdSkel.Skeleton.Define(stage, "/Root/Skel")
-    skel.CreateJointsAttr(Vt.TokenArray(names))
-    eye = Gf.Matrix4d(1)
-    skel.CreateBindTransformsAttr(Vt.Matrix4dArray([eye] * n))
-    skel.CreateRestTransformsAttr(Vt.Matrix4dArray([eye] * n))
+    skel.CreateJointsAttr(names)
+    eye = Vt.Matrix4dArray.FromNumpy(np.tile(np.eye(4), (n, 1, 1)))
+    skel.CreateBindTransformsAttr(eye)
+    skel.CreateRestTransformsAttr(eye)
     anim = UsdSkel.Animation.Define(stage, "/Root/Skel/Anim")
-    anim.CreateJointsAttr(Vt.TokenArray(names))
-    rot = anim.CreateRotationsAttr()
-    tr = anim.CreateTranslationsAttr()
-    sc = anim.CreateScalesAttr()
-    sc.Set(Vt.Vec3hArray.FromNumpy(np.ones((n, 3), dtype=np.float16)))
+    anim.CreateJointsAttr(names)
+    rot = anim.CreateRotationsAttr().GetPath()
+    tr = anim.CreateTranslationsAttr().GetPath()
+    anim.CreateScalesAttr().Set(Vt.Vec3hArray.FromNumpy(np.ones((n, 3), dtype=np.float16)))
     layer = stage.GetRootLayer()
-    qxyzw = np.ascontiguousarray(q[..., [1, 2, 3, 0]].astype(np.float32))
-    t32 = np.ascontiguousarray(t.astype(np.float32))
     with Sdf.ChangeBlock():
         for f in range(frames):
-            layer.SetTimeSample(rot.GetPath(), f, Vt.QuatfArray.FromNumpy(qxyzw[f]))
-            layer.SetTimeSample(tr.GetPath(), f, Vt.Vec3fArray.FromNumpy(t32[f]))
+            layer.SetTimeSample(rot, f, Vt.QuatfArray.FromNumpy(qxyzw[f]))
+            layer.SetTimeSample(tr, f, Vt.Vec3fArray.FromNumpy(t[f]))
     UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
     stage.SetStartTimeCode(0)
     stage.SetEndTimeCode(frames - 1)
-    stage.Save()
     return stage
 
 
-def usdskel_world(stage: Usd.Stage, frames: int) -> tuple[float, np.ndarray]:
+def our_stage(parents: np.ndarray, qxyzw: np.ndarray, t: np.ndarray) -> tuple[Usd.Stage, Rig]:
+    """A body of the same tree, its joints' local transforms as time samples."""
+    frames = qxyzw.shape[0]
+    spec = SkeletonSpec(
+        "Bench",
+        [
+            JointSpec(f"j{i}", None if p < 0 else f"j{p}", (0.0, 0.0, 0.0), "ball")
+            for i, p in enumerate(parents)
+        ],
+    )
+    stage = Usd.Stage.Open(Sdf.Layer.CreateAnonymous(".usda"))
+    body = build_body(stage, spec)
+    rig = Rig.from_body(body)
+    index = [int(name[1:]) for name in rig.names]  # the body may order joints otherwise
+    write_samples(
+        body.layer,
+        [Sdf.Path(p) for p in rig.paths],
+        np.arange(frames, dtype=np.float64),
+        qxyzw[:, index][..., [3, 0, 1, 2]],
+        t[:, index],
+    )
+    return stage, rig
+
+
+def time_samples(attr: Usd.Attribute) -> dict:
+    """The attribute's time samples from the strongest spec that has any (one call)."""
+    for spec in attr.GetPropertyStack(Usd.TimeCode.Default()):
+        if spec.HasInfo("timeSamples"):
+            return spec.GetInfo("timeSamples")
+    return {}
+
+
+def ours_from_stage(
+    stage: Usd.Stage, rig: Rig, parents: np.ndarray, frames: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Read every joint's orient/translate samples into (4, n, F) / (3, n, F) (joint ``jI`` in
+    column I, the order of *parents*), propagate."""
+    n = rig.count
+    q = np.empty((4, n, frames), dtype=np.float32)
+    t = np.empty((3, n, frames), dtype=np.float32)
+    for name, path in zip(rig.names, rig.paths, strict=True):
+        j = int(name[1:])
+        prim = stage.GetPrimAtPath(path)
+        qs = np.asarray(
+            Vt.QuatfArray(list(time_samples(prim.GetAttribute("xformOp:orient")).values()))
+        )
+        ts = np.asarray(
+            Vt.Vec3dArray(list(time_samples(prim.GetAttribute("xformOp:translate")).values()))
+        )
+        q[0, j] = qs[:, 3]
+        q[1:, j] = qs[:, :3].T
+        t[:, j] = ts.T
+    return fk.propagate_rigid(parents, q, t)
+
+
+def usdskel_query(stage: Usd.Stage) -> UsdSkel.SkeletonQuery:
     cache = UsdSkel.Cache()
-    root = UsdSkel.Root(stage.GetPrimAtPath("/Root"))
-    cache.Populate(root, Usd.PrimDefaultPredicate)
-    query = cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/Root/Skel")))
-    xf = UsdGeom.XformCache()
-    out = []
-    t0 = time.perf_counter()
-    for f in range(frames):
-        xf.SetTime(f)
-        out.append(query.ComputeJointWorldTransforms(xf))
-    elapsed = time.perf_counter() - t0
-    return elapsed, np.array([np.array(m) for m in out[:: max(1, frames // 200)]])
+    cache.Populate(UsdSkel.Root(stage.GetPrimAtPath("/Root")), Usd.PrimDefaultPredicate)
+    return cache.GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/Root/Skel")))
 
 
-def timings(fn, repeat: int = 5) -> list[float]:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return times
+def disagreement(wq: np.ndarray, wt: np.ndarray, ref: list, frames: np.ndarray) -> float:
+    """Largest difference, relative to the largest position, between our world (Q, T) and
+    UsdSkel's row-vector matrices ``ref`` (one per frame in *frames*)."""
+    m = np.array([np.array(r) for r in ref]).transpose(0, 1, 3, 2)  # column-vector
+    rot = quat_to_matrix(wq[:, :, frames].transpose(2, 1, 0).astype(np.float64))
+    pos = wt[:, :, frames].transpose(2, 1, 0)
+    scale = np.abs(m[..., :3, 3]).max()
+    return max(np.abs(rot - m[..., :3, :3]).max(), np.abs(pos - m[..., :3, 3]).max() / scale)
 
 
-def best_of(fn, repeat: int = 5) -> float:
-    return min(timings(fn, repeat))
-
-
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--joints", type=int, default=100)
-    ap.add_argument("--frames", type=int, default=10_000)
-    ap.add_argument("--out", default="/tmp/bench_fk_usdskel.usdc")
-    args = ap.parse_args()
+    ap.add_argument("--quick", action="store_true", help="30 joints x 300 frames, 3 runs")
+    ap.add_argument("--joints", type=int)
+    ap.add_argument("--frames", type=int)
+    args = ap.parse_args(argv)
+    n = args.joints or (30 if args.quick else 100)
+    frames = args.frames or (300 if args.quick else 2000)
+    repeat = repeats(args.quick)
     rng = np.random.default_rng(0)
-    n, frames = args.joints, args.frames
     parents = make_tree(n, rng)
-    q = quat_normalize(rng.normal(size=(frames, n, 4)))
-    t = rng.normal(size=(frames, n, 3))
-    stage = author_usdskel(args.out, parents, q, t)
-    # Both sides from the same float32 data.
-    q = q.astype(np.float32).astype(np.float64)
-    t = t.astype(np.float32).astype(np.float64)
+    qxyzw = quat_normalize(rng.normal(size=(frames, n, 4))).astype(np.float32)
+    t = rng.normal(size=(frames, n, 3)).astype(np.float32)
+    print(machine())
+    print(f"{n} joints x {frames} frames, float32 inputs; times per frame")
+    check = np.unique(np.linspace(0, frames - 1, min(frames, 200)).astype(int))
 
-    usd_s, usd_sample = usdskel_world(stage, frames)
+    # 1. From in-memory arrays.
+    topo = UsdSkel.Topology(Vt.IntArray(parents.tolist()))
+    vt_q = [Vt.QuatfArray.FromNumpy(qxyzw[f]) for f in range(frames)]
+    vt_t = [Vt.Vec3fArray.FromNumpy(t[f]) for f in range(frames)]
+    vt_s = Vt.Vec3hArray.FromNumpy(np.ones((n, 3), dtype=np.float16))
+    make, concat = UsdSkel.MakeTransforms, UsdSkel.ConcatJointTransforms
 
-    lv = fk.levels(parents)
-    soa = {
-        dt: (
-            np.ascontiguousarray(q.transpose(2, 1, 0).astype(dt)),
-            np.ascontiguousarray(t.transpose(2, 1, 0).astype(dt)),
-        )
-        for dt in (np.float32, np.float64)
-    }
-    ours = {}
-    results = {}
-    for dt, (qq, tt) in soa.items():
-        ours[dt] = best_of(lambda qq=qq, tt=tt: fk.propagate_rigid(parents, qq, tt, level_index=lv))
-        results[dt] = fk.propagate_rigid(parents, qq, tt, level_index=lv)
-    # Layout conversion from (frames, joints, 4) as a client would hold it, for the record.
-    convert = best_of(
-        lambda: (
-            np.ascontiguousarray(q.transpose(2, 1, 0).astype(np.float32)),
-            np.ascontiguousarray(t.transpose(2, 1, 0).astype(np.float32)),
-        )
+    def peer_arrays() -> list:
+        return [concat(topo, make(a, b, vt_s)) for a, b in zip(vt_t, vt_q, strict=True)]
+
+    def ours_arrays() -> tuple[np.ndarray, np.ndarray]:
+        return fk.propagate_rigid_frames(parents, qxyzw, t, scalar_first=False)
+
+    peer_a = measure(peer_arrays, repeat=repeat)
+    ours_a = measure(ours_arrays, repeat=repeat)
+    ref = peer_arrays()
+    wq, wt = ours_arrays()
+    err_a = disagreement(wq, wt, [ref[f] for f in check], check)
+    require(err_a < 1e-5, f"fk from arrays: ours and UsdSkel disagree ({err_a:.2e})")
+    us = 1e6
+    ratio_a = pair(
+        "1. from in-memory arrays (MakeTransforms + ConcatJointTransforms vs "
+        "propagate_rigid_frames, layout conversion included)",
+        ours_a,
+        peer_a,
+        "UsdSkel",
+        per=frames,
+        unit="us/frame",
+        scale=us,
     )
-
-    # Agreement with UsdSkel on sampled frames (Gf matrices are row-vector: transpose).
-    step = max(1, frames // 200)
-    worst = 0.0
-    for dt, (wq, wt) in results.items():
-        rot = quat_to_matrix(wq[:, :, ::step].transpose(2, 1, 0).astype(np.float64))
-        pos = wt[:, :, ::step].transpose(2, 1, 0)
-        ref = usd_sample.transpose(0, 1, 3, 2)
-        err = max(np.abs(rot - ref[..., :3, :3]).max(), np.abs(pos - ref[..., :3, 3]).max())
-        scale = np.abs(ref[..., :3, 3]).max()
-        print(
-            f"agreement {np.dtype(dt).name}: max abs error {err:.2e} (positions up to {scale:.1f})"
-        )
-        worst = max(worst, err / scale)
-    assert worst < 1e-4, "ours and UsdSkel disagree"
-
-    # One 20-joint pose through the Rig (human20 template), from DOF values and from locals.
-    hstage = Usd.Stage.CreateInMemory()
-    rig = Rig.from_body(build_body(hstage, load_template("human20")))
-    values = rig.clamp(rng.uniform(-40, 40, size=rig.dof_offsets[-1]))
-    hq, ht = rig.local_from_dofs(values)
-    one_local = best_of(lambda: rig.world_matrices(hq, ht), 200)
-    dofs_times = timings(lambda: rig.fk(values), 2000)
-    one_dofs, one_dofs_median = min(dofs_times), float(np.median(dofs_times))
-    dm, rounds = rig._compiled()
-    one_fast = best_of(lambda: dm.world_matrices_one(rounds, values, None), 2000)
-    hsoa = (np.ascontiguousarray(hq.T[:, :, None]), np.ascontiguousarray(ht.T[:, :, None]))
-    one_rigid = best_of(lambda: fk.propagate_rigid(rig.parents, *hsoa), 200)
-
-    per = lambda s: s / frames * 1e6  # noqa: E731
+    print(f"    agreement: {err_a:.1e} (rotation entries; positions relative to the largest)")
+    record = measure(lambda: fk.rigid_to_matrices(*ours_arrays()), repeat=repeat)
     print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, numpy {np.__version__}, "
-        f"usd {'.'.join(map(str, Usd.GetVersion()))}"
+        f"    for the record, ours then 4x4 matrices (F, n, 4, 4): median "
+        f"{record.median / frames * us:.3f} us/frame"
     )
-    print(f"{n} joints x {frames} frames")
-    print(f"  UsdSkel ComputeJointWorldTransforms per frame : {per(usd_s):8.2f} us/frame")
+
+    # 2. End to end from each side's own stage.
+    skel_stage = usdskel_stage(parents, qxyzw, t)
+    query = usdskel_query(skel_stage)
+    stage, rig = our_stage(parents, qxyzw, t)
+    skel_tf = query.ComputeJointSkelTransforms
+
+    def peer_stage() -> list:
+        return [skel_tf(f) for f in range(frames)]
+
+    peer_b = measure(peer_stage, repeat=repeat)
+    ours_b = measure(lambda: ours_from_stage(stage, rig, parents, frames), repeat=repeat)
+    ref = peer_stage()
+    wq, wt = ours_from_stage(stage, rig, parents, frames)
+    err_b = disagreement(wq, wt, [ref[f] for f in check], check)
+    require(err_b < 1e-5, f"fk from stages: ours and UsdSkel disagree ({err_b:.2e})")
+    ratio_b = pair(
+        "2. end to end from each side's animated stage (SkeletonQuery.ComputeJointSkelTransforms "
+        "vs reading our time samples + propagate_rigid)",
+        ours_b,
+        peer_b,
+        "UsdSkel",
+        per=frames,
+        unit="us/frame",
+        scale=us,
+    )
+    print(f"    agreement: {err_b:.1e}")
+
+    # One 20-joint pose through the Rig (human20), for the record (target <= 30 us).
+    hstage = Usd.Stage.CreateInMemory()  # kept alive while the rig's prims are read
+    hrig = Rig.from_body(build_body(hstage, load_template("human20")))
+    values = hrig.clamp(rng.uniform(-40, 40, size=hrig.dof_offsets[-1]))
+    one = measure(lambda: hrig.fk(values), repeat=200 if args.quick else 2000)
     print(
-        f"  ours propagate_rigid float32 (all frames)     : {per(ours[np.float32]):8.2f} us/frame"
+        f"one 20-joint pose, Rig.fk from DOF values: median {one.median * us:.1f} us, best "
+        f"{one.best * us:.1f} us ({len(one.runs)} runs)"
     )
-    print(
-        f"  ours propagate_rigid float64 (all frames)     : {per(ours[np.float64]):8.2f} us/frame"
-    )
-    print(f"  (layout conversion (F,n,4)->(4,n,F) float32   : {per(convert):8.2f} us/frame)")
-    print("one 20-joint pose (human20):")
-    print(f"  Rig.world_matrices from local transforms      : {one_local * 1e6:8.1f} us")
-    print(
-        f"  Rig.fk from DOF values (world matrices copy)  : {one_dofs * 1e6:8.1f} us best, "
-        f"{one_dofs_median * 1e6:.1f} us median of 2000"
-    )
-    print(f"  DofMap.world_matrices_one (Rig.fk's core)     : {one_fast * 1e6:8.1f} us")
-    print(f"  propagate_rigid, one frame                    : {one_rigid * 1e6:8.1f} us")
-    ratio = usd_s / ours[np.float32]
-    print(f"ratio usdskel/ours (float32): {ratio:.2f}; float64: {usd_s / ours[np.float64]:.2f}")
-    print(f"RESULT fk ratio={ratio:.2f}")
+    print(f"target: ours >= 5x UsdSkel: arrays {ratio_a:.2f}x, stage {ratio_b:.2f}x")
+    print(f"RESULT fk arrays={ratio_a:.2f} stage={ratio_b:.2f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

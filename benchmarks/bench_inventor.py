@@ -30,8 +30,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-
 from timing import Timing, fail, machine, measure, repeats, require
+
 from usd_artbody.formats.inventor import InventorWarning, load_inventor
 
 HERE = Path(__file__).resolve().parent

@@ -16,7 +16,6 @@ import argparse
 import sys
 
 from pivy import coin  # type: ignore[import-not-found]
-
 from timing import WARMUP, dump, measure
 
 

@@ -110,7 +110,7 @@ def pair(
 
     ratio = peer.median / ours.median
     print(f"{label}")
-    print(f"    ours {'':14s}: {fmt(ours)}")
+    print(f"    {'ours':18s}: {fmt(ours)}")
     print(f"    {peer_name:18s}: {fmt(peer)}")
     print(
         f"    ratio {peer_name}/ours: {ratio:.2f}x on the median, "

@@ -274,3 +274,49 @@ def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
         add(tmp, tj, out=tmp)
         add(tmp, pt, out=wt[:, j])
         prev = j
+
+
+def propagate_rigid_frames(
+    parents: np.ndarray,
+    q: np.ndarray,
+    t: np.ndarray,
+    *,
+    scalar_first: bool = True,
+    root_q: np.ndarray | None = None,
+    root_t: np.ndarray | None = None,
+    root_scale: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`propagate_rigid` from the frame-major layout clients hold: local rotations
+    ``(F, n, 4)`` — (w, x, y, z), or (x, y, z, w) as UsdSkel and ``Vt.QuatfArray`` store them
+    when ``scalar_first`` is False — and translations ``(F, n, 3)``, float32 or float64.
+
+    Returns the world ``(Q (4, n, F), T (3, n, F))`` of :func:`propagate_rigid` (rotations
+    (w, x, y, z)).
+    """
+    q = np.asarray(q)
+    t = np.asarray(t, dtype=q.dtype)
+    order = [0, 1, 2, 3] if scalar_first else [3, 0, 1, 2]
+    qs = np.ascontiguousarray(q.transpose(2, 1, 0)[order])
+    ts = np.ascontiguousarray(t.transpose(2, 1, 0))
+    return propagate_rigid(parents, qs, ts, root_q, root_t, root_scale)
+
+
+def rigid_to_matrices(wq: np.ndarray, wt: np.ndarray) -> np.ndarray:
+    """Column-vector 4x4 matrices ``(F, n, 4, 4)`` of world ``(Q (4, n, F), T (3, n, F))`` (a
+    strided view of a ``(4, 4, n, F)`` array)."""
+    w, x, y, z = wq
+    m = np.zeros((4, 4, *wq.shape[1:]), dtype=wq.dtype)
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    m[0, 0] = 1 - 2 * (yy + zz)
+    m[0, 1] = 2 * (xy - wz)
+    m[0, 2] = 2 * (xz + wy)
+    m[1, 0] = 2 * (xy + wz)
+    m[1, 1] = 1 - 2 * (xx + zz)
+    m[1, 2] = 2 * (yz - wx)
+    m[2, 0] = 2 * (xz - wy)
+    m[2, 1] = 2 * (yz + wx)
+    m[2, 2] = 1 - 2 * (xx + yy)
+    m[:3, 3] = wt
+    m[3, 3] = 1
+    return m.transpose(3, 2, 0, 1)
