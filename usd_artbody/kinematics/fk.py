@@ -149,11 +149,7 @@ def propagate_rigid(
         return wq, wt
     if len(parents) and (parents >= np.arange(len(parents))).any():
         raise ValueError("parents must come before their children")
-    # Frame blocks of about _BLOCK_BYTES per row (a multiple of 16 frames), so that the
-    # per-joint scratch rows stay in cache.
-    blocks = -(-frames * dtype.itemsize // _BLOCK_BYTES)
-    step = -(-frames // blocks)
-    step = -(-step // 16) * 16
+    step = _block_frames(frames, dtype)
     pl = parents.tolist()
     for a in range(0, frames, step):
         f = slice(a, a + step)
@@ -195,13 +191,16 @@ def _propagate_levels(parents, lv, q, t, rq, rt, s, wq, wt) -> None:
         wt[2, lvl] = ptz + vz + 2 * (pw * cz + ez)
 
 
-def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
+def _propagate_joints(parents, q, t, rq, rt, s, wq, wt, w_row: int = 0) -> None:
     """One joint per step, in topological order (the fast path for many frames).
 
     Every operand is a row block of a few ``(F,)`` rows that stays in cache, and there is no
     gather or scatter. Vector parts are kept as ``(x, y, z, x, y)`` so that the cyclically
     shifted components a cross product needs are plain views (``[1:4]``, ``[2:5]``).
+    ``w_row``: the row of ``q[:, j]`` holding the scalar part, 0 (w, x, y, z) or 3
+    (x, y, z, w); the vector part is the other three rows in order.
     """
+    v_rows = slice(1, 4) if w_row == 0 else slice(0, 3)
     dtype = q.dtype
     frames = q.shape[2]
     A = np.empty((6, frames), dtype=dtype)  # parent world rotation (w, x, y, z, x, y)
@@ -234,8 +233,8 @@ def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
         aw, avec, ayzx, azxy = a[0], a[1:4], a[2:5], a[3:6]
         # rotation a * b: w = aw bw - a.b, vector = a x b + aw b + bw a
         qj = q[:, j]
-        bw = qj[0]
-        B[:3] = qj[1:]
+        bw = qj[w_row]
+        B[:3] = qj[v_rows]
         B[3:] = B[:2]
         Wv = W[1:4]
         mul(ayzx, B[2:5], out=Wv)
@@ -295,10 +294,51 @@ def propagate_rigid_frames(
     """
     q = np.asarray(q)
     t = np.asarray(t, dtype=q.dtype)
-    order = [0, 1, 2, 3] if scalar_first else [3, 0, 1, 2]
-    qs = np.ascontiguousarray(q.transpose(2, 1, 0)[order])
-    ts = np.ascontiguousarray(t.transpose(2, 1, 0))
-    return propagate_rigid(parents, qs, ts, root_q, root_t, root_scale)
+    frames, n = q.shape[0], q.shape[1]
+    if frames < _MIN_JOINTWISE_FRAMES:
+        order = [0, 1, 2, 3] if scalar_first else [3, 0, 1, 2]
+        qs = np.ascontiguousarray(q.transpose(2, 1, 0)[order])
+        ts = np.ascontiguousarray(t.transpose(2, 1, 0))
+        return propagate_rigid(parents, qs, ts, root_q, root_t, root_scale)
+    parents = np.asarray(parents)
+    if n and (parents >= np.arange(n)).any():
+        raise ValueError("parents must come before their children")
+    # One 2-D transpose each makes joint-major (n, 4, F) / (n, 3, F) arrays: every joint's
+    # rows are one contiguous block, all the joint-by-joint pass reads; the quaternion order
+    # is handled there (w_row), not by another copy.
+    qj = np.ascontiguousarray(q.reshape(frames, n * 4).T).reshape(n, 4, frames)
+    tj = np.ascontiguousarray(t.reshape(frames, n * 3).T).reshape(n, 3, frames)
+    dtype = q.dtype
+    wq = np.empty((4, n, frames), dtype=dtype)
+    wt = np.empty((3, n, frames), dtype=dtype)
+    rq = np.array([1, 0, 0, 0] if root_q is None else root_q, dtype=dtype)
+    rt = np.zeros(3, dtype=dtype) if root_t is None else np.asarray(root_t, dtype=dtype)
+    step = _block_frames(frames, dtype)
+    args = (dtype.type(root_scale),)
+    pl = parents.tolist()
+    qv, tv = qj.transpose(1, 0, 2), tj.transpose(1, 0, 2)
+    for a in range(0, frames, step):
+        f = slice(a, a + step)
+        _propagate_joints(
+            pl,
+            qv[:, :, f],
+            tv[:, :, f],
+            rq,
+            rt,
+            *args,
+            wq[:, :, f],
+            wt[:, :, f],
+            w_row=0 if scalar_first else 3,
+        )
+    return wq, wt
+
+
+def _block_frames(frames: int, dtype: np.dtype) -> int:
+    """Frames per block: about _BLOCK_BYTES per row, a multiple of 16 frames, so that the
+    per-joint scratch rows stay in cache."""
+    blocks = -(-frames * dtype.itemsize // _BLOCK_BYTES)
+    step = -(-frames // blocks)
+    return -(-step // 16) * 16
 
 
 def rigid_to_matrices(wq: np.ndarray, wt: np.ndarray) -> np.ndarray:
