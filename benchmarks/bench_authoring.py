@@ -1,83 +1,98 @@
-"""Authoring time samples: ours (``animation.keys.write_samples``: Sdf, one change block,
-values converted as whole arrays) vs a plain per-sample ``UsdAttribute.Set`` loop, on the
-same 100-joint body and the same 10,000 frames of orient samples; the results are checked
-equal. Targets (issue 5): <= 2 us per sample and >= 5x the plain loop.
+"""Authoring time samples: ours (``animation.keys.write_samples``: Sdf, one change block, values
+converted as whole arrays) vs the documented way to batch ``Set``: a per-sample
+``UsdAttribute.Set(Gf.Quatf(...), t)`` loop inside ``Sdf.ChangeBlock``. Same body (100 joints),
+same orient samples, each run into a fresh stage (made untimed); both timed by
+``timing.measure`` (same warm-up and runs) and the results checked equal.
+Targets (issue 5): <= 2 us per sample and >= 5x the baseline.
 
-Run:  python benchmarks/bench_authoring.py [--frames N]
-Last line:  RESULT authoring ratio=<plain/ours>
+Run:  python benchmarks/bench_authoring.py [--quick] [--frames N]
+Last line:  RESULT authoring ratio=<baseline/ours>
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
+from bench_binding import human_with_fingers
 from pxr import Gf, Sdf, Usd
+from timing import machine, measure, pair, repeats, require
 
-import usd_artbody  # noqa: F401
 from usd_artbody.animation.keys import write_samples
 from usd_artbody.kinematics.rotations import quat_normalize
-from usd_artbody.model.body import Body
+from usd_artbody.model.body import ORIENT_OP, Body
 from usd_artbody.model.skeleton_spec import build_body
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_binding import human_with_fingers
 
 
 def fresh_body() -> tuple[Usd.Stage, Body]:
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    stage = Usd.Stage.Open(layer)
+    stage = Usd.Stage.Open(Sdf.Layer.CreateAnonymous(".usda"))
     return stage, build_body(stage, human_with_fingers(80))
 
 
-def main() -> None:
+def baseline(attrs: list[Usd.Attribute], q: np.ndarray) -> None:
+    """The documented batch: every ``Set`` inside one ``Sdf.ChangeBlock``."""
+    frames = q.shape[0]
+    with Sdf.ChangeBlock():
+        for j, attr in enumerate(attrs):
+            for f in range(frames):
+                w, x, y, z = q[f, j].tolist()
+                attr.Set(Gf.Quatf(w, x, y, z), f)
+
+
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=10_000)
-    args = ap.parse_args()
-    frames = args.frames
+    ap.add_argument("--quick", action="store_true", help="300 frames, 3 runs")
+    ap.add_argument("--frames", type=int)
+    ap.add_argument("--repeat", type=int)
+    args = ap.parse_args(argv)
+    frames = args.frames or (300 if args.quick else 10_000)
+    repeat = args.repeat or (repeats(True) if not args.quick else 2)
     rng = np.random.default_rng(0)
-    stage, body = fresh_body()
-    joints = body.joints()
-    n = len(joints)
+    _, probe = fresh_body()
+    n = len(probe.joints())
     q = quat_normalize(rng.normal(size=(frames, n, 4))).astype(np.float32)
     times = np.arange(frames, dtype=np.float64)
-    paths = [j.path for j in joints]
+    current: dict[str, object] = {}
 
-    t0 = time.perf_counter()
-    count = write_samples(body.layer, paths, times, q)
-    ours = time.perf_counter() - t0
+    def setup() -> None:
+        current["stage"], body = fresh_body()
+        current["body"] = body
+        current["paths"] = [j.path for j in body.joints()]
+        current["attrs"] = [j.prim.GetAttribute(ORIENT_OP) for j in body.joints()]
 
-    _stage2, body2 = fresh_body()  # the stage must stay alive while its prims are used
-    attrs = [j.prim.GetAttribute("xformOp:orient") for j in body2.joints()]
-    t0 = time.perf_counter()
-    for j, attr in enumerate(attrs):
-        for f in range(frames):
-            w, x, y, z = q[f, j].tolist()
-            attr.Set(Gf.Quatf(w, x, y, z), f)
-    plain = time.perf_counter() - t0
+    def ours() -> None:
+        write_samples(current["body"].layer, current["paths"], times, q)
 
+    t_ours = measure(ours, repeat=repeat, setup=setup)
+    ours_attrs = current["attrs"]
+    ours_stage = current["stage"]  # noqa: F841  (keeps ours_attrs' stage alive)
+    t_base = measure(lambda: baseline(current["attrs"], q), repeat=repeat, setup=setup)
     # Same result: every sample of every joint equal.
-    for j in range(n):
-        a = stage.GetPrimAtPath(paths[j]).GetAttribute("xformOp:orient")
-        b = attrs[j]
-        assert a.GetTimeSamples() == b.GetTimeSamples()
-        for f in (0, frames // 2, frames - 1):
-            assert a.Get(f) == b.Get(f)
-    per = 1e6 / count
-    print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, usd "
-        f"{'.'.join(map(str, Usd.GetVersion()))}"
+    for a, b in zip(ours_attrs, current["attrs"], strict=True):
+        require(a.GetTimeSamples() == b.GetTimeSamples(), f"{a.GetPath()}: sample times differ")
+        for f in range(frames):
+            require(a.Get(f) == b.Get(f), f"{a.GetPath()} at {f}: values differ")
+    count = n * frames
+    print(machine())
+    print(f"{n} joints x {frames} frames = {count:,} orient samples, a fresh stage per run")
+    ratio = pair(
+        "write_samples vs Set loop inside Sdf.ChangeBlock",
+        t_ours,
+        t_base,
+        "ChangeBlock+Set",
+        per=count,
+        unit="us/sample",
+        scale=1e6,
     )
-    print(f"{n} joints x {frames} frames = {count:,} orient samples")
-    print(f"  ours  write_samples : {ours:7.2f} s  {ours * per:6.2f} us/sample")
-    print(f"  plain Usd Set loop  : {plain:7.2f} s  {plain * per:6.2f} us/sample")
-    print(f"RESULT authoring ratio={plain / ours:.2f}")
+    per = t_ours.median / count * 1e6
+    print(
+        f"targets: <= 2 us/sample ({per:.2f}: {'met' if per <= 2 else 'NOT met'}); >= 5x the "
+        f"baseline ({ratio:.2f}x: {'met' if ratio >= 5 else 'NOT met'})"
+    )
+    print(f"RESULT authoring ratio={ratio:.2f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

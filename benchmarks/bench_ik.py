@@ -7,24 +7,28 @@ orientation of the joint's rest frame on its first DOF, then the DOF's rotation 
 last link to the hand's link end). The two chains' forward kinematics must agree on random
 poses before anything is timed. Both solve the same random reachable targets (FK of random
 in-limit poses) from the same start pose (the rest pose) for the hand's link end; success is
-the same test for both: position error within 1e-4 of the chain length. Ours is given that
-tolerance; ikpy runs with its defaults (``least_squares``, scipy tolerances). Also timed: a
-trajectory of smooth targets solved frame by frame with warm starts (``solve_trajectory``).
+the same test for both: position error within 1e-4 of the chain length. Both are given that
+number as their stopping tolerance (ours: ``tolerance``, the position error; ikpy: ``tol``, its
+portable convergence tolerance, which scipy's ``least_squares`` applies as ``ftol``/``xtol``:
+ikpy has no absolute-error stop). Both solvers are warmed on 10 other targets first; each
+target is then solved once by each, timed by ``timing.measure``. Success rates are printed
+side by side; the ratio is taken only on the targets both reached. Also timed: a trajectory
+of smooth targets solved frame by frame with warm starts (``solve_trajectory``).
 
-Run:  python benchmarks/bench_ik.py [--targets N] [--frames F]
-Last line:  RESULT ik ratio=<ikpy_median/ours_median>
+Run:  python benchmarks/bench_ik.py [--quick] [--targets N] [--frames F]
+Last line:  RESULT ik ratio=<ikpy_median/ours_median on targets both reached>
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
+import sys
 import time
 import warnings
 
 import numpy as np
 from pxr import Usd
+from timing import machine, measure, require
 
 import usd_artbody  # noqa: F401
 from usd_artbody.kinematics.ik import Effector, IKSolver, solve_ik, solve_trajectory
@@ -113,12 +117,22 @@ def ikpy_chain(rig: Rig, solver: IKSolver):
     return Chain(links, active_links_mask=mask, name="arm7")
 
 
-def main() -> None:
+def timed(solve, target: np.ndarray) -> tuple[float, np.ndarray]:
+    """One solve of *target*, timed by ``timing.measure`` (the solvers are warmed before)."""
+    out: list[np.ndarray] = []
+    timing = measure(lambda: out.append(solve(target)), repeat=1, warmup=0)
+    return timing.best, out[0]
+
+
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--targets", type=int, default=1000)
-    ap.add_argument("--frames", type=int, default=1000)
+    ap.add_argument("--quick", action="store_true", help="50 targets, 100 frames")
+    ap.add_argument("--targets", type=int)
+    ap.add_argument("--frames", type=int)
     ap.add_argument("--ikpy-frames", type=int, default=200, help="trajectory frames for ikpy")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    n_targets = args.targets or (50 if args.quick else 1000)
+    frames = args.frames or (100 if args.quick else 1000)
     import ikpy
 
     stage = Usd.Stage.CreateInMemory()
@@ -150,40 +164,41 @@ def main() -> None:
     ours_fk = hand_end(check)
     theirs_fk = np.array([chain.forward_kinematics(to_ikpy(v))[:3, 3] for v in check])
     fk_err = float(np.abs(ours_fk - theirs_fk).max())
+    print(machine())
     print(f"FK agreement ours vs ikpy on 200 random poses: max abs error {fk_err:.2e}")
-    assert fk_err < 1e-9, "the ikpy chain is not equivalent"
+    require(fk_err < 1e-9, f"the ikpy chain is not equivalent (FK differs by {fk_err:.2e})")
 
-    poses = rng.uniform(lo, hi, size=(args.targets, len(lo)))
+    poses = rng.uniform(lo, hi, size=(n_targets + 10, len(lo)))
     targets = hand_end(poses)
+    warm, targets = targets[:10], targets[10:]
     start = np.zeros(len(lo))
-
-    # Ours.
-    solve_ik(rig, start, Effector(HAND, targets[0], point="end"), tolerance=tol)  # warm cache
-    ours_t = np.empty(args.targets)
-    ours_err = np.empty(args.targets)
-    within = True
-    for i, t in enumerate(targets):
-        t0 = time.perf_counter()
-        r = solve_ik(rig, start, Effector(HAND, t, point="end"), tolerance=tol)
-        ours_t[i] = time.perf_counter() - t0
-        ours_err[i] = np.linalg.norm(hand_end(r.values) - t)
-        within &= bool(np.all(r.values >= lo) & np.all(r.values <= hi))
-    assert within, "a limit was exceeded"
-
-    # ikpy.
     x0 = to_ikpy(start)
-    ikpy_t = np.empty(args.targets)
-    ikpy_err = np.empty(args.targets)
+
+    def ours(t: np.ndarray) -> np.ndarray:
+        return solve_ik(rig, start, Effector(HAND, t, point="end"), tolerance=tol).values
+
+    def theirs(t: np.ndarray) -> np.ndarray:
+        return from_ikpy(chain.inverse_kinematics(target_position=t, initial_position=x0, tol=tol))
+
+    sides = {"ours DLS": ours, "ikpy": theirs}
+    times = {k: np.empty(n_targets) for k in sides}
+    errs = {k: np.empty(n_targets) for k in sides}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        for i, t in enumerate(targets):
-            t0 = time.perf_counter()
-            joints = chain.inverse_kinematics(target_position=t, initial_position=x0)
-            ikpy_t[i] = time.perf_counter() - t0
-            ikpy_err[i] = np.linalg.norm(hand_end(from_ikpy(joints)) - t)
+        for name, solve in sides.items():
+            for t in warm:
+                solve(t)
+            for i, t in enumerate(targets):
+                times[name][i], values = timed(solve, t)
+                errs[name][i] = np.linalg.norm(hand_end(values) - t)
+                if name == "ours DLS":
+                    inside = np.all(values >= lo - 1e-9) & np.all(values <= hi + 1e-9)
+                    require(bool(inside), f"target {i}: ours exceeded a limit")
+    ok = {k: errs[k] <= tol for k in sides}
+    both = ok["ours DLS"] & ok["ikpy"]
+    require(both.any(), "no target reached by both solvers")
 
     # Trajectory: a smooth path of reachable targets (FK of a smooth in-limit joint path).
-    frames = args.frames
     phase = np.linspace(0.0, 2.0 * np.pi, frames)[:, None]
     mid, amp = (lo + hi) / 2, (hi - lo) / 4
     path = mid + amp * np.sin(phase * (1.0 + np.arange(len(lo))) * 0.5 + np.arange(len(lo)))
@@ -195,7 +210,7 @@ def main() -> None:
     )
     traj_s = time.perf_counter() - t0
     traj_err = np.linalg.norm(hand_end(traj) - traj_targets, axis=1)
-    jump = float(np.abs(np.diff(traj, axis=0)).max())
+    require(bool(np.all(traj_err[traj_ok] <= tol)), "trajectory: a reached frame is off target")
     nf = min(args.ikpy_frames, frames)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -203,38 +218,48 @@ def main() -> None:
         t0 = time.perf_counter()
         ikpy_traj_err = []
         for f in range(nf):
-            x = chain.inverse_kinematics(target_position=traj_targets[f], initial_position=x)
+            x = chain.inverse_kinematics(
+                target_position=traj_targets[f], initial_position=x, tol=tol
+            )
             ikpy_traj_err.append(np.linalg.norm(hand_end(from_ikpy(x)) - traj_targets[f]))
         ikpy_traj_s = time.perf_counter() - t0
 
     ms = 1e3
-    ratio = float(np.median(ikpy_t) / np.median(ours_t))
-    print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, python "
-        f"{platform.python_version()}, numpy {np.__version__}, ikpy {ikpy.__version__}, "
-        f"usd {'.'.join(map(str, Usd.GetVersion()))}"
-    )
+    print(f"ikpy {ikpy.__version__}")
     print(
         f"7-DOF chain (ball + revolute + universal + revolute, limits), length "
-        f"{chain_length:.4f}; {args.targets} random reachable targets from the rest pose; "
-        f"success: error <= {tol:.2e} (1e-4 x length)"
+        f"{chain_length:.4f}; {n_targets} random reachable targets from the rest pose; "
+        f"stopping tolerance and success: error <= {tol:.2e} (1e-4 x length), both sides"
     )
-    for name, times, errs in (("ours DLS", ours_t, ours_err), ("ikpy    ", ikpy_t, ikpy_err)):
+    for name in sides:
+        tt = times[name]
         print(
-            f"  {name} : success {np.mean(errs <= tol):7.2%}  median "
-            f"{np.median(times) * ms:7.3f} ms  mean {np.mean(times) * ms:7.3f} ms  p90 "
-            f"{np.percentile(times, 90) * ms:7.3f} ms"
+            f"  {name:8s} : success {ok[name].mean():7.2%}  median {np.median(tt) * ms:7.3f} ms"
+            f"  mean {tt.mean() * ms:7.3f} ms  p90 {np.percentile(tt, 90) * ms:7.3f} ms"
         )
-    print(f"  ratio ikpy/ours (median): {ratio:.1f}x; (mean): {ikpy_t.mean() / ours_t.mean():.1f}x")
+    a, b = times["ours DLS"][both], times["ikpy"][both]
+    ratio = float(np.median(b) / np.median(a))
+    print(
+        f"  on the {both.sum()} targets both reached: ours median {np.median(a) * ms:.3f} ms, "
+        f"ikpy {np.median(b) * ms:.3f} ms: ratio ikpy/ours {ratio:.1f}x (mean "
+        f"{b.mean() / a.mean():.1f}x)"
+    )
     print(
         f"trajectory, {frames} frames, warm starts: ours {traj_s / frames * ms:.4f} ms/frame, "
-        f"reached {traj_ok.mean():.2%} (max error {traj_err.max():.2e}, largest DOF change "
-        f"between frames {jump:.2f}); ikpy ({nf} frames, warm starts) "
-        f"{ikpy_traj_s / nf * ms:.3f} ms/frame, within tolerance "
+        f"reached {traj_ok.mean():.2%}; ikpy ({nf} frames, warm starts, same tol) "
+        f"{ikpy_traj_s / nf * ms:.3f} ms/frame, reached "
         f"{np.mean(np.array(ikpy_traj_err) <= tol):.2%}"
     )
+    med = float(np.median(times["ours DLS"]))
+    print(
+        f"targets: >= 99 % success ({ok['ours DLS'].mean():.1%}); median <= 1 ms "
+        f"({med * ms:.3f}); >= 20x ikpy on targets both reached ({ratio:.1f}x: "
+        f"{'met' if ratio >= 20 else 'NOT met'}); trajectory <= 0.1 ms/frame "
+        f"({traj_s / frames * ms:.4f})"
+    )
     print(f"RESULT ik ratio={ratio:.1f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
