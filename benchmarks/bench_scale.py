@@ -7,7 +7,7 @@ binary PLY file, then ``artbody bind model.ply --skeleton human20 -o bound.usdc`
 ``artbody export-skel`` as separate processes, each child's peak RSS measured
 (``RUSAGE_CHILDREN``).
 
-Run:  python benchmarks/bench_scale.py [--triangles N]
+Run:  python benchmarks/bench_scale.py [--quick] [--triangles N]
 Last line:  RESULT scale peak_gib=<largest peak RSS in GiB>
 """
 
@@ -36,8 +36,10 @@ from usd_artbody.templates.sample_data import tube_mesh
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--triangles", type=int, default=5_000_000)
+    ap.add_argument("--triangles", type=int)
+    ap.add_argument("--quick", action="store_true", help="200,000 triangles")
     args = ap.parse_args()
+    args.triangles = args.triangles or (200_000 if args.quick else 5_000_000)
     t0 = time.perf_counter()
     layer = Sdf.Layer.CreateAnonymous(".usda")
     stage = Usd.Stage.Open(layer)

@@ -3,33 +3,32 @@
 against Pixar's ``UsdSkel.SkinPointsLBS`` called directly, same inputs, results checked equal.
 Target (issue 5): within 2x of Pixar's C++, or call it directly where it is the right tool.
 
-Run:  python benchmarks/bench_skinning.py
+Both sides timed by ``timing.measure`` (same warm-up and runs; medians and best).
+
+Run:  python benchmarks/bench_skinning.py [--quick]
 Last line:  RESULT skinning ratio=<numpy/pixar>
 """
 
 from __future__ import annotations
 
-import time
+import argparse
+import sys
 
 import numpy as np
 from pxr import Gf, UsdSkel, Vt
+from timing import machine, measure, pair, repeats, require
 
 from usd_artbody.binding.skinning import lbs, lbs_numpy
 from usd_artbody.kinematics.rotations import quat_normalize, rigid_matrix
 
 
-def best(fn, repeat: int = 7) -> float:
-    out = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return min(out)
-
-
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="10,000 points, 3 runs")
+    args = ap.parse_args(argv)
+    repeat = repeats(args.quick)
     rng = np.random.default_rng(0)
-    n_points, n_joints, k = 100_000, 100, 4
+    n_points, n_joints, k = (10_000 if args.quick else 100_000), 100, 4
     pts = rng.normal(size=(n_points, 3)).astype(np.float32)
     ji = rng.integers(0, n_joints, size=(n_points, k))
     w = rng.random((n_points, k))
@@ -47,23 +46,35 @@ def main() -> None:
         return p
 
     ref = np.asarray(pixar())
-    np.testing.assert_allclose(lbs_numpy(pts, ji, w, skin), ref, atol=2e-5)
-    np.testing.assert_allclose(lbs(pts, ji, w, skin), ref, atol=1e-6)
-    t_pixar = best(pixar)
-    t_numpy = best(lambda: lbs_numpy(pts, ji, w, skin))
-    t_ours = best(lambda: lbs(pts, ji, w, skin))
+    err_numpy = float(np.abs(lbs_numpy(pts, ji, w, skin) - ref).max())
+    err_ours = float(np.abs(lbs(pts, ji, w, skin) - ref).max())
+    require(err_numpy <= 2e-5, f"lbs_numpy and SkinPointsLBS differ by {err_numpy:.2e}")
+    require(err_ours <= 1e-6, f"lbs and SkinPointsLBS differ by {err_ours:.2e}")
+    t_pixar = measure(pixar, repeat=repeat)
+    t_numpy = measure(lambda: lbs_numpy(pts, ji, w, skin), repeat=repeat)
+    t_ours = measure(lambda: lbs(pts, ji, w, skin), repeat=repeat)
+    print(machine())
     print(f"{n_points:,} points x {k} influences, {n_joints} joints, one frame")
-    print(f"  UsdSkel.SkinPointsLBS (Pixar C++)   : {t_pixar * 1e3:7.2f} ms")
-    print(
-        f"  ours, numpy (skinning.lbs_numpy)    : {t_numpy * 1e3:7.2f} ms  "
-        f"({t_numpy / t_pixar:.2f}x Pixar)"
+    ratio = pair(
+        "ours numpy (lbs_numpy) vs UsdSkel.SkinPointsLBS",
+        t_numpy,
+        t_pixar,
+        "Pixar",
+        unit="ms",
+        scale=1e3,
     )
-    print(
-        f"  ours, skinning.lbs (calls Pixar's)  : {t_ours * 1e3:7.2f} ms  "
-        f"({t_ours / t_pixar:.2f}x Pixar, array conversions included)"
+    pair(
+        "ours skinning.lbs (calls Pixar's, array conversions included) vs SkinPointsLBS",
+        t_ours,
+        t_pixar,
+        "Pixar",
+        unit="ms",
+        scale=1e3,
     )
-    print(f"RESULT skinning ratio={t_numpy / t_pixar:.2f}")
+    print(f"agreement: numpy {err_numpy:.1e}, lbs {err_ours:.1e}")
+    print(f"RESULT skinning ratio={1 / ratio:.2f}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -81,9 +81,12 @@ def readers():
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--quick", action="store_true", help="5 seconds")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--per-input", type=float, default=2.0, help="time bound per input (s)")
     args = ap.parse_args()
+    if args.quick:
+        args.seconds = 5.0
     rng = random.Random(args.seed)
     tried = failures = slow = heavy = 0
     counts: dict[str, int] = {}
@@ -153,6 +156,8 @@ def main() -> None:
         f"RESULT fuzz inputs={tried} failures={failures + slow + heavy} "
         f"max_peak_mib={top:.2f} max_bound_fraction={worst_fraction:.3f}"
     )
+    if failures + slow + heavy:
+        sys.exit(1)
 
 
 if __name__ == "__main__":
