@@ -219,6 +219,12 @@ def against_blender(quick: bool, repeat: int) -> float:
             f"{unweighted:.1%} without any weight"
         )
     for k, t in b_times.items():
+        if np.mean(b_faces[k] < 0) > 0.5:  # a failed solve is no fair time to compare with
+            print(
+                f"  time, Blender {k}: median {t.median:.3f} s, but it left most faces without "
+                "weights (failed): not compared"
+            )
+            continue
         pair(f"  time, ours vs Blender {k}", t_ours, t, f"Blender {k}", unit="s")
     return s_ours.face_accuracy
 
