@@ -149,11 +149,7 @@ def propagate_rigid(
         return wq, wt
     if len(parents) and (parents >= np.arange(len(parents))).any():
         raise ValueError("parents must come before their children")
-    # Frame blocks of about _BLOCK_BYTES per row (a multiple of 16 frames), so that the
-    # per-joint scratch rows stay in cache.
-    blocks = -(-frames * dtype.itemsize // _BLOCK_BYTES)
-    step = -(-frames // blocks)
-    step = -(-step // 16) * 16
+    step = _block_frames(frames, dtype)
     pl = parents.tolist()
     for a in range(0, frames, step):
         f = slice(a, a + step)
@@ -195,13 +191,16 @@ def _propagate_levels(parents, lv, q, t, rq, rt, s, wq, wt) -> None:
         wt[2, lvl] = ptz + vz + 2 * (pw * cz + ez)
 
 
-def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
+def _propagate_joints(parents, q, t, rq, rt, s, wq, wt, w_row: int = 0) -> None:
     """One joint per step, in topological order (the fast path for many frames).
 
     Every operand is a row block of a few ``(F,)`` rows that stays in cache, and there is no
     gather or scatter. Vector parts are kept as ``(x, y, z, x, y)`` so that the cyclically
     shifted components a cross product needs are plain views (``[1:4]``, ``[2:5]``).
+    ``w_row``: the row of ``q[:, j]`` holding the scalar part, 0 (w, x, y, z) or 3
+    (x, y, z, w); the vector part is the other three rows in order.
     """
+    v_rows = slice(1, 4) if w_row == 0 else slice(0, 3)
     dtype = q.dtype
     frames = q.shape[2]
     A = np.empty((6, frames), dtype=dtype)  # parent world rotation (w, x, y, z, x, y)
@@ -234,8 +233,8 @@ def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
         aw, avec, ayzx, azxy = a[0], a[1:4], a[2:5], a[3:6]
         # rotation a * b: w = aw bw - a.b, vector = a x b + aw b + bw a
         qj = q[:, j]
-        bw = qj[0]
-        B[:3] = qj[1:]
+        bw = qj[w_row]
+        B[:3] = qj[v_rows]
         B[3:] = B[:2]
         Wv = W[1:4]
         mul(ayzx, B[2:5], out=Wv)
@@ -274,3 +273,90 @@ def _propagate_joints(parents, q, t, rq, rt, s, wq, wt) -> None:
         add(tmp, tj, out=tmp)
         add(tmp, pt, out=wt[:, j])
         prev = j
+
+
+def propagate_rigid_frames(
+    parents: np.ndarray,
+    q: np.ndarray,
+    t: np.ndarray,
+    *,
+    scalar_first: bool = True,
+    root_q: np.ndarray | None = None,
+    root_t: np.ndarray | None = None,
+    root_scale: float = 1.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`propagate_rigid` from the frame-major layout clients hold: local rotations
+    ``(F, n, 4)`` — (w, x, y, z), or (x, y, z, w) as UsdSkel and ``Vt.QuatfArray`` store them
+    when ``scalar_first`` is False — and translations ``(F, n, 3)``, float32 or float64.
+
+    Returns the world ``(Q (4, n, F), T (3, n, F))`` of :func:`propagate_rigid` (rotations
+    (w, x, y, z)).
+    """
+    q = np.asarray(q)
+    t = np.asarray(t, dtype=q.dtype)
+    frames, n = q.shape[0], q.shape[1]
+    if frames < _MIN_JOINTWISE_FRAMES:
+        order = [0, 1, 2, 3] if scalar_first else [3, 0, 1, 2]
+        qs = np.ascontiguousarray(q.transpose(2, 1, 0)[order])
+        ts = np.ascontiguousarray(t.transpose(2, 1, 0))
+        return propagate_rigid(parents, qs, ts, root_q, root_t, root_scale)
+    parents = np.asarray(parents)
+    if n and (parents >= np.arange(n)).any():
+        raise ValueError("parents must come before their children")
+    # One 2-D transpose each makes joint-major (n, 4, F) / (n, 3, F) arrays: every joint's
+    # rows are one contiguous block, all the joint-by-joint pass reads; the quaternion order
+    # is handled there (w_row), not by another copy.
+    qj = np.ascontiguousarray(q.reshape(frames, n * 4).T).reshape(n, 4, frames)
+    tj = np.ascontiguousarray(t.reshape(frames, n * 3).T).reshape(n, 3, frames)
+    dtype = q.dtype
+    wq = np.empty((4, n, frames), dtype=dtype)
+    wt = np.empty((3, n, frames), dtype=dtype)
+    rq = np.array([1, 0, 0, 0] if root_q is None else root_q, dtype=dtype)
+    rt = np.zeros(3, dtype=dtype) if root_t is None else np.asarray(root_t, dtype=dtype)
+    step = _block_frames(frames, dtype)
+    args = (dtype.type(root_scale),)
+    pl = parents.tolist()
+    qv, tv = qj.transpose(1, 0, 2), tj.transpose(1, 0, 2)
+    for a in range(0, frames, step):
+        f = slice(a, a + step)
+        _propagate_joints(
+            pl,
+            qv[:, :, f],
+            tv[:, :, f],
+            rq,
+            rt,
+            *args,
+            wq[:, :, f],
+            wt[:, :, f],
+            w_row=0 if scalar_first else 3,
+        )
+    return wq, wt
+
+
+def _block_frames(frames: int, dtype: np.dtype) -> int:
+    """Frames per block: about _BLOCK_BYTES per row, a multiple of 16 frames, so that the
+    per-joint scratch rows stay in cache."""
+    blocks = -(-frames * dtype.itemsize // _BLOCK_BYTES)
+    step = -(-frames // blocks)
+    return -(-step // 16) * 16
+
+
+def rigid_to_matrices(wq: np.ndarray, wt: np.ndarray) -> np.ndarray:
+    """Column-vector 4x4 matrices ``(F, n, 4, 4)`` of world ``(Q (4, n, F), T (3, n, F))`` (a
+    strided view of a ``(4, 4, n, F)`` array)."""
+    w, x, y, z = wq
+    m = np.zeros((4, 4, *wq.shape[1:]), dtype=wq.dtype)
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, wx, wy, wz = x * y, x * z, y * z, w * x, w * y, w * z
+    m[0, 0] = 1 - 2 * (yy + zz)
+    m[0, 1] = 2 * (xy - wz)
+    m[0, 2] = 2 * (xz + wy)
+    m[1, 0] = 2 * (xy + wz)
+    m[1, 1] = 1 - 2 * (xx + zz)
+    m[1, 2] = 2 * (yz - wx)
+    m[2, 0] = 2 * (xz - wy)
+    m[2, 1] = 2 * (yz + wx)
+    m[2, 2] = 1 - 2 * (xx + yy)
+    m[:3, 3] = wt
+    m[3, 3] = 1
+    return m.transpose(3, 2, 0, 1)
