@@ -1,9 +1,8 @@
-"""Shared fixtures: in-process CLI runs and stage helpers (real stages on disk)."""
+"""Shared fixtures and hooks: the stage guard, the CI rule that a skip is a failure, the CLI
+fixtures. The helpers tests import are in tests/helpers.py."""
 
 from __future__ import annotations
 
-import contextlib
-import io
 import os
 import shutil
 import tempfile
@@ -12,12 +11,17 @@ from pathlib import Path
 import pytest
 
 import usd_artbody  # noqa: F401  (registers the schema plugin)
-from usd_artbody.frontends import cli
+
+# Re-exported: tests written before tests/helpers.py import these from tests.conftest.
+from tests.helpers import (  # noqa: F401
+    DATA,
+    REPO,
+    CliResult,
+    run_cli,
+    write_bound_human,
+    write_mannequin,
+)
 from usd_artbody.stage import authoring
-
-REPO = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data"
-
 
 # -- the stage guard --------------------------------------------------------------------------
 # Every USD file the tool's atomic writer (usd_artbody.stage.authoring.atomic_output: every saved
@@ -106,23 +110,49 @@ def pytest_runtest_teardown(item, nextitem):
     return (yield from _guarded_phase(item, "teardown"))
 
 
-class CliResult:
-    def __init__(self, code: int, out: str, err: str) -> None:
-        self.code, self.out, self.err = code, out, err
+# -- in CI a skip is a failure ------------------------------------------------------------------
+# A machine without an optional stack (hypothesis, PySide6, matplotlib, bvhio, bpy, ...) or the
+# reference data (inventor-data) reports a clear skip: pytest.importorskip at the test module's
+# top, a skipif, pytest.skip. CI installs all of them (.ci/run), so there a skip means a test
+# that did not run: with the environment variable CI set (as CI services set it), every skip,
+# of a test or of a whole module at collection, is reported as a failure instead.
+CI_FALSE = ("", "0", "false", "no")
 
-    def __repr__(self) -> str:
-        return f"CliResult({self.code}, out={self.out[:200]!r}, err={self.err[:200]!r})"
+
+def in_ci() -> bool:
+    """True when the environment variable ``CI`` is set to anything but empty, 0, false, no."""
+    return os.environ.get("CI", "").strip().lower() not in CI_FALSE
 
 
-def run_cli(*args: str | Path) -> CliResult:
-    """Run ``artbody ARGS`` in this process; returns exit code and captured output."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            code = cli.main([str(a) for a in args])
-        except SystemExit as e:  # argparse usage errors and --help
-            code = int(e.code or 0)
-    return CliResult(code, out.getvalue(), err.getvalue())
+def _skip_reason(longrepr) -> str:
+    # A skip's longrepr is (path, line, "Skipped: reason"); anything else is shown as it is.
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:
+        path, line, message = longrepr
+        return f"{path}:{line}: {message}"
+    return str(longrepr)
+
+
+def _skip_fails_in_ci(report) -> None:
+    if report.skipped and getattr(report, "wasxfail", None) is None and in_ci():
+        report.outcome = "failed"
+        report.longrepr = (
+            f"skipped in CI (CI={os.environ['CI']!r}), where every optional stack is "
+            f"installed and must run: {_skip_reason(report.longrepr)}"
+        )
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item, call):
+    report = yield
+    _skip_fails_in_ci(report)
+    return report
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_make_collect_report(collector):
+    report = yield
+    _skip_fails_in_ci(report)
+    return report
 
 
 @pytest.fixture
@@ -136,58 +166,4 @@ def human_stage(tmp_path: Path) -> Path:
     path = tmp_path / "human.usda"
     r = run_cli("new", path)
     assert r.code == 0, r
-    return path
-
-
-def write_mannequin(folder: Path, name: str = "mannequin.usda") -> Path:
-    """The demo's geometry (18 closed parts of a standing human, centimetres, Y up) as a USD
-    file in *folder*, as ``artbody demo`` writes it."""
-    from pxr import Sdf, Usd, UsdGeom
-
-    from usd_artbody.stage.authoring import save_layer
-    from usd_artbody.stage.mesh_authoring import author_facesets
-    from usd_artbody.templates.sample_data import procedural_human
-
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    stage = Usd.Stage.Open(layer)
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
-    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
-    author_facesets(stage, Sdf.Path("/Mannequin"), procedural_human())
-    stage.SetDefaultPrim(stage.GetPrimAtPath("/Mannequin"))
-    return save_layer(layer, folder / name)
-
-
-def write_bound_human(folder: Path) -> Path:
-    """``folder/bound.usda``: human20 bound to the procedural human (left arm one faceset, so
-    it splits), posed at time codes 1 (rest), 2 and 3, its root moved and turned; the
-    geometry it was bound from is ``folder/geo.usda``."""
-    from pxr import Sdf, Usd, UsdGeom
-
-    from usd_artbody.commands import Editor
-    from usd_artbody.stage.mesh_authoring import author_facesets
-    from usd_artbody.templates.sample_data import procedural_human
-
-    geo = folder / "geo.usda"
-    g = Usd.Stage.CreateNew(str(geo))
-    UsdGeom.SetStageUpAxis(g, "Y")
-    author_facesets(
-        g,
-        Sdf.Path("/Geom"),
-        procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}),
-    )
-    g.SetDefaultPrim(g.GetPrimAtPath("/Geom"))
-    g.Save()
-    path = folder / "bound.usda"
-    stage = Usd.Stage.CreateNew(str(path))
-    ed = Editor(stage)
-    ed.run("new-body", template="human20")
-    ed.run("bind", geometry=str(geo))
-    for t, (elbow, shoulder, spine) in enumerate([(0, 0, 0), (-60, 20, 10), (-120, 45, -15)]):
-        ed.run("pose", joint="l_elbow", values=[elbow], time=t + 1)
-        ed.run("pose", joint="l_shoulder", values=[0, shoulder, shoulder], time=t + 1)
-        ed.run("pose", joint="spine", values=[spine, 0, spine], time=t + 1)
-    ed.run("set-root", translate=[0.5, 0, 0], rotate=[0, 30, 0])
-    stage.SetStartTimeCode(1)
-    stage.SetEndTimeCode(3)
-    stage.Save()
     return path

@@ -15,7 +15,7 @@ import pytest
 from pxr import Sdf, Usd, UsdGeom, Vt
 
 from tests import usdview_standin
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.commands import Editor
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.errors import ArtBodyError

@@ -280,7 +280,7 @@ def test_element_boxes_thickness_documented() -> None:
 
 def test_bind_a_stage_from_artbody_import(tmp_path: Path) -> None:
     """GEOMETRY may be a stage written by 'artbody import' (the paper's step 1 then 3)."""
-    from tests.conftest import run_cli
+    from tests.helpers import run_cli
 
     geo = tmp_path / "geo.usda"
     fs = procedural_human()

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pxr import Usd
 
-from tests.conftest import run_cli
+from tests.helpers import REPO, run_cli
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.scoring import face_truth, score
@@ -24,7 +24,6 @@ from usd_artbody.model.skeleton_spec import build_body, load_skeleton_file
 from usd_artbody.stage.validation import validate
 
 ROBOTS = Path("/usr/share/inventor/data/models/robots")
-REPO = Path(__file__).resolve().parents[1]
 GLTF = Path(__file__).resolve().parent / "data" / "gltf"
 
 

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdSkel
 
-from tests.conftest import run_cli, write_bound_human
+from tests.helpers import run_cli, write_bound_human
 
 # find_spec locates bpy without importing it into this (pxr) process.
 pytestmark = pytest.mark.skipif(

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from pxr import Sdf, Usd
 
-from tests.conftest import run_cli, write_mannequin
+from tests.helpers import run_cli, write_mannequin
 from usd_artbody.model.body import Body
 
 

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from pxr import Sdf, Usd
 
-from tests.conftest import DATA, run_cli
+from tests.helpers import DATA, run_cli
 from usd_artbody.animation.bvh_motion import (
     apply_motion,
     body_from_bvh,

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.stage.validation import validate
 
 

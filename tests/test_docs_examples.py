@@ -9,10 +9,9 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd
 
+from tests.helpers import REPO
 from usd_artbody.frontends.cli_reference import render
 from usd_artbody.stage.validation import validate
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def test_cli_reference_is_current() -> None:

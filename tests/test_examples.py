@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 from pxr import Usd
 
+from tests.helpers import REPO
 from usd_artbody.stage.validation import validate
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def _run(script: Path, *args: str) -> None:
@@ -38,7 +37,7 @@ def test_robotcop_example(tmp_path: Path, capsys) -> None:
     import json
     import math
 
-    from tests.conftest import run_cli
+    from tests.helpers import run_cli
 
     sys.path.insert(0, str(REPO / "examples" / "robotcop"))
     try:
@@ -156,7 +155,7 @@ def test_cubeman_example(tmp_path: Path, capsys) -> None:
     assert validate(stage) == []
     import json
 
-    from tests.conftest import run_cli
+    from tests.helpers import run_cli
 
     rows = json.loads(run_cli("fk", tmp_path / "cubeman.usda", "--json").out)
     hand = next(r for r in rows if r["name"] == "lt_hand")

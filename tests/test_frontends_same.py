@@ -14,10 +14,9 @@ import pytest
 from pxr import Sdf
 
 from tests import usdview_standin
-from tests.conftest import run_cli
+from tests.helpers import REPO, run_cli
 from usd_artbody.commands import Editor
 
-REPO = Path(__file__).resolve().parents[1]
 CLIP = REPO / "examples" / "bvh" / "clip.bvh"  # a BVH walk with its joint-name map
 NAMES = REPO / "examples" / "bvh" / "names.json"
 

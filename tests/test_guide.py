@@ -36,14 +36,13 @@ import pytest
 from pxr import Usd, UsdGeom
 
 from tests import usdview_standin
-from tests.conftest import run_cli
+from tests.helpers import REPO, run_cli
 from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.model import schema as S
 from usd_artbody.model.body import Body
 from usd_artbody.stage.authoring import has_api
 from usd_artbody.stage.validation import validate
 
-REPO = Path(__file__).resolve().parents[1]
 GUIDE = REPO / "docs" / "guide.md"
 ROBOTCOP = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
 PROMPT = re.compile(r"^(\S+\*? @\S+> )(.*)$")

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.animation.keys import read_keys
 from usd_artbody.commands import Editor
 from usd_artbody.model.body import Body

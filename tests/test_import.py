@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pxr import Usd, UsdGeom, UsdShade
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.formats.geometry import load_geometry
 from usd_artbody.formats.meshes import MeshWarning
 from usd_artbody.stage.validation import validate

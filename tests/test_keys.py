@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pxr import Usd
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.animation.interpolation import JointKeys, evaluate
 from usd_artbody.animation.keys import read_keys, sample_times
 from usd_artbody.commands import Editor

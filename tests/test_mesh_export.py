@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pxr import Usd, UsdGeom
 
-from tests.conftest import run_cli, write_mannequin
+from tests.helpers import run_cli, write_mannequin
 from usd_artbody.commands import Editor
 from usd_artbody.formats.geometry import load_geometry
 from usd_artbody.model import schema as S

@@ -8,9 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import run_cli
+from tests.helpers import REPO, run_cli
 
-REPO = Path(__file__).resolve().parents[1]
 ROBOTCOP = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
 
 

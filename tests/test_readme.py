@@ -12,9 +12,8 @@ from pathlib import Path
 import pytest
 from pxr import Usd
 
+from tests.helpers import REPO
 from usd_artbody.stage.validation import validate
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def _blocks_after(heading_text: str) -> list[str]:

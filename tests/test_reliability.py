@@ -13,12 +13,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pxr import Sdf
 
-from tests.conftest import run_cli
 from tests.fuzzing import measure, memory_bound
+from tests.helpers import DATA, run_cli
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.stage.authoring import save_layer
-
-DATA = Path(__file__).resolve().parent / "data"
 
 
 def _digest(path: Path) -> str:

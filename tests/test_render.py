@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pxr import Usd, UsdGeom
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 
 SIZE = 400
 

@@ -14,9 +14,8 @@ import pytest
 from pxr import Usd
 
 import usd_artbody
+from tests.helpers import REPO
 from usd_artbody.model import schema as S
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def test_generated_schema_is_current(tmp_path: Path) -> None:

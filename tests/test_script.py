@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.commands import all_commands
 from usd_artbody.errors import CommandError
 from usd_artbody.frontends.script import (
@@ -168,7 +168,7 @@ def test_run_in_place_and_from_stdin(human_stage: Path, tmp_path: Path, monkeypa
 def test_run_starts_from_a_stage_that_does_not_exist(tmp_path: Path) -> None:
     """As the shell does: a missing STAGE is an empty stage; -o OUT or --in-place writes it, a
     failing script writes nothing, and the journal starts at the script's first line."""
-    from tests.conftest import write_mannequin
+    from tests.helpers import write_mannequin
 
     geo = write_mannequin(tmp_path)
     script = tmp_path / "s.artbody"

@@ -6,7 +6,7 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.frontends.shell import Shell
 

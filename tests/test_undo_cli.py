@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from pxr import Sdf, Usd
 
-from tests.conftest import DATA, run_cli
+from tests.helpers import DATA, run_cli
 from usd_artbody.commands import Editor
 from usd_artbody.commands.journal_store import INDEX, journal_folder
 from usd_artbody.frontends.script import parse_line

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from pxr import Sdf, Usd
 
-from tests.conftest import run_cli
+from tests.helpers import DATA, run_cli
 from usd_artbody.errors import InputError
 from usd_artbody.formats.geometry import load_geometry
 from usd_artbody.formats.skeleton_sources import skeleton_spec_of
@@ -26,7 +26,6 @@ from usd_artbody.formats.usd_assets import OutsideAssetError, UsdLayerError, ope
 from usd_artbody.formats.usd_meshes import load_usd_meshes
 from usd_artbody.stage.authoring import open_stage
 
-DATA = Path(__file__).resolve().parent / "data"
 SANDBOX = DATA / "usd_sandbox"
 INPUT = SANDBOX / "input"
 

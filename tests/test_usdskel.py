@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdSkel
 
-from tests.conftest import run_cli, write_bound_human
+from tests.helpers import run_cli, write_bound_human
 from usd_artbody.commands import Editor
 from usd_artbody.stage.validation import validate
 

@@ -18,7 +18,7 @@ import pytest
 from pxr import Plug, Sdf, Tf, Usd, UsdGeom
 
 from tests import usdview_standin
-from tests.conftest import DATA, REPO, run_cli
+from tests.helpers import DATA, REPO, run_cli
 from usd_artbody.commands import all_commands
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.model.body import Body

@@ -27,7 +27,7 @@ from pxr import Gf, Sdf, Usd
 from PySide6 import QtCore, QtGui, QtTest, QtWidgets
 
 from tests import usdview_standin
-from tests.conftest import REPO, run_cli
+from tests.helpers import REPO, run_cli
 
 ELBOW = "/Human/pelvis/spine/chest/l_clavicle/l_shoulder/l_elbow"
 WRIST = f"{ELBOW}/l_wrist"

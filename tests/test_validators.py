@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from pxr import Usd, UsdGeom, Vt
 
-from tests.conftest import run_cli, write_mannequin
+from tests.helpers import run_cli, write_mannequin
 from usd_artbody.commands import Editor
 from usd_artbody.stage.validation import validate
 

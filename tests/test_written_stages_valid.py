@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 from pxr import Sdf, Usd, UsdGeom
 
-from tests.conftest import OPT_OUT, _check_written, run_cli, validate_written
+from tests.conftest import OPT_OUT, _check_written, validate_written
+from tests.helpers import run_cli
 from usd_artbody.stage import authoring
 from usd_artbody.stage.authoring import reanchored_for, save_layer
 

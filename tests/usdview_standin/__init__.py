@@ -23,7 +23,7 @@ def host() -> type[UsdviewHost]:
 
     Installed for the rest of the test process (Tf types cannot be undefined).
     """
-    from tests.conftest import run_cli
+    from tests.helpers import run_cli
 
     r = run_cli("usdview-plugin-path")
     assert r.code == 0, r
