@@ -118,17 +118,17 @@ def planar_arm(b_limits: list[list[float]] | None = None) -> dict[str, Any]:
     return spec
 
 
-def rig_from_spec(spec: dict[str, Any] | SkeletonSpec) -> tuple[Usd.Stage, Rig]:
-    """The body of *spec* (a skeleton JSON dict or a spec) built on a fresh in-memory stage, and
-    its rig; the stage is returned too, to keep it alive as long as the rig."""
+def rig_from_spec(spec: dict[str, Any] | SkeletonSpec) -> Rig:
+    """The rig (plain arrays, no tie to the stage) of the body of *spec* (a skeleton JSON dict
+    or a spec) built on a fresh in-memory stage."""
     stage = Usd.Stage.CreateInMemory()
     if isinstance(spec, dict):
         spec = from_json(spec)
-    return stage, Rig.from_body(build_body(stage, spec))
+    return Rig.from_body(build_body(stage, spec))
 
 
-def human_rig() -> tuple[Usd.Stage, Rig]:
-    """The human20 template's body on a fresh in-memory stage, and its rig."""
+def human_rig() -> Rig:
+    """The rig of the human20 template's body."""
     return rig_from_spec(load_template("human20"))
 
 

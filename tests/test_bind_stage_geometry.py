@@ -15,7 +15,7 @@ import pytest
 from pxr import Sdf, Usd, UsdGeom, Vt
 
 from tests import usdview_standin
-from tests.helpers import run_cli
+from tests.helpers import run_cli, write_mannequin
 from usd_artbody.commands import Editor
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.errors import ArtBodyError
@@ -24,24 +24,15 @@ from usd_artbody.kinematics.rotations import matrix_to_quat, quat_mul
 from usd_artbody.model import schema as S
 from usd_artbody.model.body import Body
 from usd_artbody.model.skeleton_spec import JointSpec, SkeletonSpec
-from usd_artbody.stage.authoring import has_api, save_layer
-from usd_artbody.stage.mesh_authoring import author_facesets
+from usd_artbody.stage.authoring import has_api
 from usd_artbody.stage.validation import validate
-from usd_artbody.templates.sample_data import procedural_human
 
 LINES = ["import {geo}", "new-body --template human20", "bind --report-text {report}"]
 
 
 def _mannequin(folder: Path, name: str = "mannequin.usda", **kw) -> Path:
     """A small mannequin (fewer faces than the demo's), centimetres, Y up."""
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    stage = Usd.Stage.Open(layer)
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
-    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
-    fs = procedural_human(around=8, along=4, **kw)
-    author_facesets(stage, Sdf.Path("/Mannequin"), fs)
-    stage.SetDefaultPrim(stage.GetPrimAtPath("/Mannequin"))
-    return save_layer(layer, folder / name)
+    return write_mannequin(folder, name, around=8, along=4, **kw)
 
 
 def _gprims(stage: Usd.Stage) -> list[Usd.Prim]:

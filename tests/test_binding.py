@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Sdf, Usd, UsdGeom
+from pxr import Usd, UsdGeom
 
+from tests.helpers import human_rig, write_facesets
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.grouping import bone_in_box
 from usd_artbody.binding.overlapping import overlapping_test
@@ -19,14 +20,9 @@ from usd_artbody.commands import Editor
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model.faceset import FaceSet
-from usd_artbody.model.skeleton_spec import build_body, load_template
+from usd_artbody.model.skeleton_spec import build_body
 from usd_artbody.stage.validation import validate
 from usd_artbody.templates.sample_data import _HUMAN_PARTS, _faceset, capsule, procedural_human
-
-
-def _human_rig() -> Rig:
-    stage = Usd.Stage.CreateInMemory()
-    return Rig.from_body(build_body(stage, load_template("human20")))
 
 
 def _paper_fixture() -> list[FaceSet]:
@@ -80,7 +76,7 @@ def test_bone_in_box_fraction() -> None:
 def test_papers_grouping_example() -> None:
     """3.3.2: the upper body crosses seven skeleton elements and keeps the two spine ones; the
     right-shoulder element crosses four facesets and keeps only the shoulder faceset."""
-    rig = _human_rig()
+    rig = human_rig()
     result = bind_facesets(_paper_fixture(), skeleton_array(rig))
     overlap = next(p for p in result.table.history if p.name == "overlapping test")
     grouped = next(p for p in result.table.history if p.name == "grouping test")
@@ -96,7 +92,7 @@ def test_papers_grouping_example() -> None:
 
 
 def test_connection_cases_and_split_rows() -> None:
-    rig = _human_rig()
+    rig = human_rig()
     arm = {"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}
     fs = procedural_human(merge=arm)
     result = bind_facesets(fs, skeleton_array(rig))
@@ -128,7 +124,7 @@ def test_connection_cases_and_split_rows() -> None:
 
 
 def test_paper_mode_bind_flags() -> None:
-    rig = _human_rig()
+    rig = human_rig()
     skel = skeleton_array(rig)
     n = skel.names
     arm = np.array([n.index("l_shoulder"), n.index("l_elbow"), n.index("l_wrist")])
@@ -180,7 +176,7 @@ def test_bind_writes_pieces_under_joints(tmp_path: Path, mode: str) -> None:
     ed.run("new-body", template="human20")
     fs = procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]})
     geo = tmp_path / "human.usda"
-    _write_geometry(geo, fs)
+    write_facesets(geo, fs)
     r = ed.run("bind", geometry=str(geo), mode=mode)
     assert r.data["cases"]["split"] >= 1
     stage.Save()
@@ -192,7 +188,7 @@ def test_bind_writes_pieces_under_joints(tmp_path: Path, mode: str) -> None:
         if "ArtSkinAPI" in prim.GetAppliedSchemas():
             src = prim.GetAttribute("artbody:sourceFaceset").Get()
             seen.setdefault(src, []).extend(prim.GetAttribute("artbody:sourceFaceIndices").Get())
-            assert prim.GetParent().HasAPI("ArtJointAPI") if hasattr(prim, "HasAPI") else True
+            assert "ArtJointAPI" in prim.GetParent().GetAppliedSchemas(), prim.GetPath()
     for f in fs:
         assert sorted(seen[f.name]) == list(range(f.face_count)), f.name
     # World points at rest equal the source geometry (pieces live in joint frames): compare
@@ -221,19 +217,8 @@ def test_bind_writes_pieces_under_joints(tmp_path: Path, mode: str) -> None:
     assert stage.GetRootLayer().ExportToString() == before
 
 
-def _write_geometry(path: Path, facesets: list[FaceSet]) -> None:
-    """Write facesets as a plain USD stage (Meshes in world space), through our authoring."""
-    from usd_artbody.stage.mesh_authoring import author_facesets
-
-    stage = Usd.Stage.CreateNew(str(path))
-    UsdGeom.SetStageUpAxis(stage, "Y")
-    author_facesets(stage, Sdf.Path("/Geom"), facesets)
-    stage.SetDefaultPrim(stage.GetPrimAtPath("/Geom"))
-    stage.Save()
-
-
 def test_no_overlap_and_bad_geometry_are_clear_errors() -> None:
-    rig = _human_rig()
+    rig = human_rig()
     skel = skeleton_array(rig)
     far = FaceSet(
         "far", np.array([[100.0, 100, 100], [101, 100, 100], [100, 101, 100]]), [3], [0, 1, 2]
@@ -259,7 +244,7 @@ def test_one_joint_skeleton_takes_everything() -> None:
 
 
 def test_degenerate_faces_are_bound_not_dropped() -> None:
-    rig = _human_rig()
+    rig = human_rig()
     pts = np.array([[0, 1.2, 0], [0.05, 1.2, 0], [0.1, 1.2, 0], [0, 1.25, 0.01]])
     fs = FaceSet("thin", pts, [3, 3], [0, 1, 2, 0, 1, 3])  # first face has zero area
     result = bind_facesets([fs], skeleton_array(rig), BindOptions(calibration="none"))
@@ -284,7 +269,7 @@ def test_bind_a_stage_from_artbody_import(tmp_path: Path) -> None:
 
     geo = tmp_path / "geo.usda"
     fs = procedural_human()
-    _write_geometry(tmp_path / "src.usda", fs)
+    write_facesets(tmp_path / "src.usda", fs)
     assert run_cli("import", tmp_path / "src.usda", "-o", geo).code == 0
     out = tmp_path / "bound.usda"
     r = run_cli("bind", geo, "--skeleton", "human20", "-o", out)

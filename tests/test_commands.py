@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 from pxr import Sdf, Usd, UsdGeom
 
+from tests.helpers import new_human
 from usd_artbody.commands import Editor, all_commands
 from usd_artbody.errors import ArtBodyError, CommandError, JointNotFound, LimitError
 from usd_artbody.model import joint_types as jt
@@ -18,10 +19,7 @@ from usd_artbody.stage.validation import validate
 
 
 def _human(tmp_path: Path) -> Editor:
-    stage = Usd.Stage.CreateNew(str(tmp_path / "h.usda"))
-    ed = Editor(stage)
-    ed.run("new-body", template="human20")
-    return ed
+    return new_human(tmp_path / "h.usda")
 
 
 def _text(ed: Editor) -> str:

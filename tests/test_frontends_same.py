@@ -11,10 +11,9 @@ import shlex
 from pathlib import Path
 
 import pytest
-from pxr import Sdf
 
 from tests import usdview_standin
-from tests.helpers import REPO, run_cli
+from tests.helpers import REPO, run_cli, write_empty_layer
 from usd_artbody.commands import Editor
 
 CLIP = REPO / "examples" / "bvh" / "clip.bvh"  # a BVH walk with its joint-name map
@@ -39,18 +38,12 @@ LINES = [
 ]
 
 
-def _empty_stage(path: Path) -> Path:
-    layer = Sdf.Layer.CreateNew(str(path))
-    layer.Save()
-    return path
-
-
 def _python_api(tmp: Path) -> str:
     from pxr import Usd
 
     from usd_artbody.stage.authoring import save_layer
 
-    path = _empty_stage(tmp / "api.usda")
+    path = write_empty_layer(tmp / "api.usda")
     ed = Editor(Usd.Stage.Open(str(path)))
     ed.run("new-body", template="human20")
     ed.add_joint(parent="l_wrist", name="l_finger", type="revolute", axis="Y", limits=[(-10, 90)])
@@ -85,7 +78,7 @@ def _cli(tmp: Path) -> str:
 
 
 def _script(tmp: Path) -> str:
-    src = _empty_stage(tmp / "script_in.usda")
+    src = write_empty_layer(tmp / "script_in.usda")
     script = tmp / "edits.artbody"
     script.write_text("# the sequence\n" + "\n".join(LINES) + "\n")
     out = tmp / "script.usda"
@@ -108,7 +101,7 @@ def _shell(tmp: Path) -> str:
 def _usdview(tmp: Path, host_cls) -> str:
     from usd_artbody.frontends.usdview import prompt
 
-    path = _empty_stage(tmp / "usdview.usda")
+    path = write_empty_layer(tmp / "usdview.usda")
     host = host_cls(path)
 
     def run(item: tuple[str, str], answers: dict, select=(), frame=None) -> None:

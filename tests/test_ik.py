@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd
 
+from tests.helpers import ARM7, ARM7_HAND, planar_arm
 from usd_artbody.errors import CommandError
 from usd_artbody.kinematics.ik import (
     Effector,
@@ -28,47 +29,7 @@ from usd_artbody.model import joint_types as jt
 from usd_artbody.model.body import Body
 from usd_artbody.model.skeleton_spec import build_body, from_json, load_template
 
-# The 7-DOF chain (also in benchmarks/bench_ik.py): shoulder ball 3 + elbow revolute 1 +
-# wrist universal 2 + hand revolute 1, every DOF limited. The upper arm is slightly bent at
-# rest (the elbow sits off the shoulder's axis) so the rest frames are not all aligned.
-ARM7 = {
-    "name": "Arm7",
-    "joints": [
-        {
-            "name": "shoulder",
-            "parent": None,
-            "type": "ball",
-            "position": [0, 0, 0],
-            "limits": [[-90, 90], [-80, 80], [-90, 90]],
-        },
-        {
-            "name": "elbow",
-            "parent": "shoulder",
-            "type": "revolute",
-            "axis": "Y",
-            "position": [0.3, 0, 0.02],
-            "limits": [[-150, 0]],
-        },
-        {
-            "name": "wrist",
-            "parent": "elbow",
-            "type": "universal",
-            "axis": "Y",
-            "position": [0.55, 0, 0],
-            "limits": [[-70, 70], [-40, 40]],
-        },
-        {
-            "name": "hand",
-            "parent": "wrist",
-            "type": "revolute",
-            "axis": "Z",
-            "position": [0.65, 0, 0],
-            "tail": [0.75, 0, 0],
-            "limits": [[-45, 45]],
-        },
-    ],
-}
-HAND = 3
+HAND = ARM7_HAND  # the 7-DOF arm's hand (tests.helpers.ARM7)
 # CCD converges linearly: it is held to a looser bound than DLS (documented in the report).
 CCD_BOUND = 1e-3  # x chain length
 CCD_RATE = 0.95
@@ -299,34 +260,11 @@ def test_two_effectors_on_one_chain_with_priorities(arm) -> None:
 
 
 # -- the planar 3-link arm -----------------------------------------------------------------------
-PLANAR = {
-    "name": "Arm",
-    "joints": [
-        {"name": "a", "parent": None, "type": "revolute", "axis": "Z", "position": [0, 0, 0]},
-        {
-            "name": "b",
-            "parent": "a",
-            "type": "revolute",
-            "axis": "Z",
-            "position": [1, 0, 0],
-            "limits": [[0, 180]],
-        },
-        {
-            "name": "c",
-            "parent": "b",
-            "type": "revolute",
-            "axis": "Z",
-            "position": [3, 0, 0],
-            "tail": [6, 0, 0],
-        },
-    ],
-}
-
-
 @pytest.fixture(scope="module")
 def planar() -> tuple[Usd.Stage, Rig]:
+    """The planar 3-link arm (link lengths 1, 2, 3), its elbow b bending one way only."""
     stage = Usd.Stage.CreateInMemory()
-    return stage, Rig.from_body(build_body(stage, from_json(PLANAR)))
+    return stage, Rig.from_body(build_body(stage, from_json(planar_arm(b_limits=[[0, 180]]))))
 
 
 def test_planar_arm_hand_computed(planar) -> None:

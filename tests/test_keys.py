@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pxr import Usd
 
-from tests.helpers import run_cli
+from tests.helpers import new_human, run_cli
 from usd_artbody.animation.interpolation import JointKeys, evaluate
 from usd_artbody.animation.keys import read_keys, sample_times
 from usd_artbody.commands import Editor
@@ -19,9 +19,7 @@ from usd_artbody.stage.validation import validate
 
 
 def _human(tmp_path: Path) -> Editor:
-    ed = Editor(Usd.Stage.CreateNew(str(tmp_path / "k.usda")))
-    ed.run("new-body", template="human20")
-    return ed
+    return new_human(tmp_path / "k.usda")
 
 
 def test_linear_keys_are_sparse_and_usd_slerps_them(tmp_path: Path) -> None:

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom
 
+from tests.helpers import planar_arm
 from usd_artbody.kinematics import fk
 from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.kinematics.rotations import (
@@ -24,42 +25,9 @@ from usd_artbody.model.body import Body
 from usd_artbody.model.skeleton_spec import build_body, from_json
 
 
-def _planar_arm(stage: Usd.Stage) -> Body:
-    spec = from_json(
-        {
-            "name": "Arm",
-            "joints": [
-                {
-                    "name": "a",
-                    "parent": None,
-                    "type": "revolute",
-                    "axis": "Z",
-                    "position": [0, 0, 0],
-                },
-                {
-                    "name": "b",
-                    "parent": "a",
-                    "type": "revolute",
-                    "axis": "Z",
-                    "position": [1, 0, 0],
-                },
-                {
-                    "name": "c",
-                    "parent": "b",
-                    "type": "revolute",
-                    "axis": "Z",
-                    "position": [3, 0, 0],
-                    "tail": [6, 0, 0],
-                },
-            ],
-        }
-    )
-    return build_body(stage, spec)
-
-
 def test_three_link_planar_arm_hand_computed() -> None:
     stage = Usd.Stage.CreateInMemory()
-    body = _planar_arm(stage)
+    body = build_body(stage, from_json(planar_arm()))
     rig = Rig.from_body(body)
     assert list(rig.link_lengths) == [1.0, 2.0, 3.0]
     t1, t2, t3 = 30.0, 45.0, -60.0

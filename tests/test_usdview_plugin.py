@@ -15,10 +15,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from pxr import Plug, Sdf, Tf, Usd, UsdGeom
+from pxr import Plug, Sdf, Tf, Usd
 
 from tests import usdview_standin
-from tests.helpers import DATA, REPO, run_cli
+from tests.helpers import DATA, REPO, run_cli, write_empty_layer, write_facesets
 from usd_artbody.commands import all_commands
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.model.body import Body
@@ -51,11 +51,6 @@ def answer():
     prompt.set_prompt(None)
 
 
-def _empty(path: Path) -> Path:
-    Sdf.Layer.CreateNew(str(path)).Save()
-    return path
-
-
 def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
     folder = REPO / "usd_artbody" / "frontends" / "usdview"
     info = json.loads((folder / "plugInfo.json").read_text())
@@ -68,7 +63,7 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
     assert Tf.Type.FindByName(type_name) in derived
     plug = Plug.Registry().GetPluginForType(Tf.Type.FindByName(type_name))
     assert plug.name == "usd_artbody.frontends.usdview" and plug.isPythonModule
-    host = host_cls(_empty(tmp_path / "s.usda"))
+    host = host_cls(write_empty_layer(tmp_path / "s.usda"))
     assert plug.isLoaded
     cls = Tf.Type.FindByName(type_name).pythonClass
     assert cls.__name__ == "ArtBodyPluginContainer" and type_name.endswith(cls.__name__)
@@ -98,7 +93,7 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
 def test_a_second_registration_is_a_duplicate(host_cls, tmp_path: Path) -> None:
     from pxr.Usdviewq.plugin import DuplicateCommandPlugin, PluginRegistry
 
-    host = host_cls(_empty(tmp_path / "s.usda"))
+    host = host_cls(write_empty_layer(tmp_path / "s.usda"))
     cls = Tf.Type.FindByName("usd_artbody.frontends.usdview.ArtBodyPluginContainer").pythonClass
     reg = PluginRegistry(host.api)
     cls().registerPlugins(reg, host.api)
@@ -107,19 +102,14 @@ def test_a_second_registration_is_a_duplicate(host_cls, tmp_path: Path) -> None:
 
 
 def _geometry(path: Path) -> Path:
-    from usd_artbody.stage.mesh_authoring import author_facesets
     from usd_artbody.templates.sample_data import procedural_human
 
-    stage = Usd.Stage.CreateNew(str(path))
-    UsdGeom.SetStageUpAxis(stage, "Y")
     fs = procedural_human(around=8, along=4, merge={"l_arm": ["l_upper_arm", "l_forearm"]})
-    author_facesets(stage, Sdf.Path("/Geom"), fs)
-    stage.Save()
-    return path
+    return write_facesets(path, fs)
 
 
 def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) -> None:
-    stage_file = _empty(tmp_path / "edit.usda")
+    stage_file = write_empty_layer(tmp_path / "edit.usda")
     host = host_cls(stage_file)
     api = host.api
     done: set[tuple[str, ...]] = set()
