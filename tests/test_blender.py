@@ -128,6 +128,7 @@ def _human(tmp_path: Path) -> Path:
 CASES = {"human": (_human, 1, [2, 3]), "demo": (_demo, None, [0, 30, 47])}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("smooth", [False, True], ids=["rigid", "smooth"])
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_blender_deforms_like_pixar_bake(case: str, smooth: bool, tmp_path: Path) -> None:

@@ -230,6 +230,7 @@ def test_help_lists_every_command() -> None:
     assert "--at X Y Z" in r.out and "--limits MIN:MAX" in r.out
 
 
+@pytest.mark.slow
 def test_console_script_runs_in_a_subprocess(tmp_path: Path) -> None:
     """The installed entry point (or the module) works as a separate process."""
     out = tmp_path / "s.usda"

@@ -6,8 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
-from hypothesis import strategies as st
 from pxr import Sdf, Usd, UsdGeom
 
 from tests.helpers import new_human
@@ -16,6 +14,10 @@ from usd_artbody.errors import ArtBodyError, CommandError, JointNotFound, LimitE
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model.body import Body
 from usd_artbody.stage.validation import validate
+
+pytest.importorskip("hypothesis", reason="hypothesis is a test dependency: pip install -e .[test]")
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 
 
 def _human(tmp_path: Path) -> Editor:
@@ -272,6 +274,7 @@ def _random_command(data, ed: Editor, counter: list[int]) -> tuple[str, dict]:
 _START: list[str] = []
 
 
+@pytest.mark.slow
 @settings(
     max_examples=60,
     deadline=None,

@@ -6,10 +6,15 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from pxr import Usd, UsdGeom
 
 from tests.helpers import run_cli
 from usd_artbody.stage.validation import validate
+
+pytest.importorskip(
+    "matplotlib", reason="the demo's pictures need matplotlib: pip install -e .[render]"
+)
 
 
 def test_demo_writes_everything(tmp_path: Path) -> None:

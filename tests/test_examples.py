@@ -13,6 +13,10 @@ from pxr import Usd
 from tests.helpers import REPO
 from usd_artbody.stage.validation import validate
 
+pytest.importorskip(
+    "matplotlib", reason="the examples' pictures need matplotlib: pip install -e .[render]"
+)
+
 
 def _run(script: Path, *args: str) -> None:
     argv = sys.argv

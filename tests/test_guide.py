@@ -338,7 +338,9 @@ def _link_end(stage: Usd.Stage, joint: str, time: float) -> np.ndarray:
     return ends[rig.index(joint)]
 
 
+@pytest.mark.slow
 def test_the_guide_runs_and_says_true(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib", reason="the guide renders: pip install -e .[render]")
     if not ROBOTCOP.is_file():
         pytest.fail("inventor-data is not installed")
     (tmp_path / "examples").symlink_to(REPO / "examples", target_is_directory=True)

@@ -15,12 +15,14 @@ from datetime import timedelta
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from tests.fuzzing import measure, memory_bound
 from usd_artbody.formats.inventor import InventorError, load_inventor
 from usd_artbody.model.faceset import FaceSet
+
+pytest.importorskip("hypothesis", reason="hypothesis is a test dependency: pip install -e .[test]")
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 MODELS = Path("/usr/share/inventor/data/models")
 DATA = Path(__file__).resolve().parent / "data" / "inventor"
@@ -116,6 +118,7 @@ def test_seeds_read_cleanly(seeds):
         assert isinstance(result, list) and result, f"{path}: {result}"
 
 
+@pytest.mark.slow
 def test_mutated_files_give_facesets_or_inventor_error(seeds):
     @SETTINGS
     @given(mutations(seeds))

@@ -174,6 +174,7 @@ def test_model_reads_like_its_ivcat_rendition(rel, models, ivcat_tree):
         assert fs.source_file == str(models / rel) or "File[" in fs.node_path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("version", ["2.0", "1.0"])
 def test_downgraded_models_keep_their_geometry(version, models, downgraded):
     """ivdowngrade's V2.0 / V1.0 ASCII: node kits, VertexProperty... rewritten the old way."""

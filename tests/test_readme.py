@@ -15,6 +15,8 @@ from pxr import Usd
 from tests.helpers import REPO
 from usd_artbody.stage.validation import validate
 
+pytest.importorskip("matplotlib", reason="the tour renders: pip install -e .[render]")
+
 
 def _blocks_after(heading_text: str) -> list[str]:
     text = (REPO / "README.md").read_text()
@@ -24,6 +26,7 @@ def _blocks_after(heading_text: str) -> list[str]:
     return re.findall(r"```sh\n(.*?)```", part, flags=re.S)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("heading", ["## A short tour"])
 def test_readme_tour_runs(heading: str, tmp_path: Path) -> None:
     if not Path("/usr/share/inventor/data/models/robots/robotcop.iv").is_file():

@@ -9,14 +9,16 @@ from datetime import timedelta
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 from pxr import Sdf
 
 from tests.fuzzing import measure, memory_bound
 from tests.helpers import DATA, run_cli
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.stage.authoring import save_layer
+
+pytest.importorskip("hypothesis", reason="hypothesis is a test dependency: pip install -e .[test]")
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 
 def _digest(path: Path) -> str:
@@ -127,6 +129,7 @@ _FUZZ = settings(
 )
 
 
+@pytest.mark.slow
 @_FUZZ
 @given(data=st.data())
 def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
@@ -138,6 +141,7 @@ def test_mutated_bvh_gives_only_our_errors(data, tmp_path: Path) -> None:
     _only_our_errors_within_memory(load_bvh, path)
 
 
+@pytest.mark.slow
 @_FUZZ
 @given(data=st.data())
 def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
@@ -149,6 +153,7 @@ def test_mutated_gltf_gives_only_our_errors(data, tmp_path: Path) -> None:
     _only_our_errors_within_memory(load_gltf_skin, path)
 
 
+@pytest.mark.slow
 @_FUZZ
 @given(data=st.data())
 def test_mutated_skeleton_files_give_only_our_errors(data, tmp_path: Path) -> None:

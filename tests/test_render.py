@@ -11,6 +11,8 @@ from pxr import Usd, UsdGeom
 
 from tests.helpers import run_cli
 
+pytest.importorskip("matplotlib", reason="rendering needs matplotlib: pip install -e .[render]")
+
 SIZE = 400
 
 

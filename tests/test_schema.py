@@ -19,6 +19,8 @@ from usd_artbody.model import schema as S
 
 
 def test_generated_schema_is_current(tmp_path: Path) -> None:
+    # Only this test of the module needs jinja2 (usdGenSchema's templates): it skips alone.
+    pytest.importorskip("jinja2", reason="usdGenSchema needs jinja2: pip install -e .[test]")
     sys.path.insert(0, str(REPO / "schemas"))
     try:
         import regenerate
@@ -66,6 +68,7 @@ def test_apply_api_gives_attributes() -> None:
     assert usd_artbody.__version__
 
 
+@pytest.mark.slow
 def test_schema_resolves_after_non_editable_install(tmp_path: Path) -> None:
     """pip install (not editable) into a folder, then a fresh interpreter finds the schema."""
     src = tmp_path / "src"

@@ -13,8 +13,6 @@ from datetime import timedelta
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 from tests.fuzzing import (
     ScriptRunner,
@@ -26,6 +24,10 @@ from tests.fuzzing import (
 )
 from usd_artbody.errors import ArtBodyError, InputError
 from usd_artbody.frontends.script import ScriptError
+
+pytest.importorskip("hypothesis", reason="hypothesis is a test dependency: pip install -e .[test]")
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 SETTINGS = settings(
     max_examples=100,
@@ -54,6 +56,7 @@ def test_seeds_run_cleanly(workspace, runner, monkeypatch):
         assert m.result >= 5, name
 
 
+@pytest.mark.slow
 def test_mutated_scripts_give_only_our_errors(workspace, runner, monkeypatch):
     monkeypatch.chdir(workspace)
     seeds = script_seeds()

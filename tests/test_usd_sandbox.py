@@ -261,6 +261,7 @@ def test_uris_are_refused(tmp_path: Path, uri: str):
         open_input_stage(main)
 
 
+@pytest.mark.slow
 def test_search_paths_resolving_outside_are_refused(tmp_path: Path):
     """``@model.usda@`` is a search path: USD looks next to the layer, then along
     PXR_AR_DEFAULT_SEARCH_PATH. Found outside, it is refused (the resolver reads that variable

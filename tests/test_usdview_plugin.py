@@ -287,6 +287,7 @@ def test_usdview_picks_up_the_cli_journal(host_cls, human_stage: Path) -> None:
     assert Body.find(Usd.Stage.Open(str(human_stage))).joint("knee_l")
 
 
+@pytest.mark.slow
 def test_import_outside_usdview_is_a_clear_import_error() -> None:
     code = "import usd_artbody.frontends.usdview\nprint('imported')\n"
     env = {**os.environ, "PYTHONPATH": str(REPO)}

@@ -22,12 +22,16 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-import shiboken6
 from pxr import Gf, Sdf, Usd
-from PySide6 import QtCore, QtGui, QtTest, QtWidgets
 
 from tests import usdview_standin
 from tests.helpers import REPO, run_cli
+
+pytest.importorskip(
+    "PySide6", reason="PySide6 (usdview's Qt) is a test dependency: pip install -e .[test]"
+)
+import shiboken6
+from PySide6 import QtCore, QtGui, QtTest, QtWidgets
 
 ELBOW = "/Human/pelvis/spine/chest/l_clavicle/l_shoulder/l_elbow"
 WRIST = f"{ELBOW}/l_wrist"
@@ -477,6 +481,7 @@ def test_combo_boxes_and_check_boxes(open_host, window, human_stage: Path) -> No
     assert Usd.Stage.Open(str(out)).GetPrimAtPath("/Human/Skel")
 
 
+@pytest.mark.slow
 def test_no_qapplication_is_no_way_to_ask_not_an_abort(tmp_path: Path) -> None:
     """``pxr.Usdviewq.qt`` imports but no QApplication runs (a script): Qt would abort the
     whole process at the first widget; the plugin says it cannot ask instead."""
