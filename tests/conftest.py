@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from collections.abc import Generator
 from pathlib import Path
 
 import pytest
@@ -124,7 +125,7 @@ def in_ci() -> bool:
     return os.environ.get("CI", "").strip().lower() not in CI_FALSE
 
 
-def _skip_reason(longrepr) -> str:
+def _skip_reason(longrepr: object) -> str:
     # A skip's longrepr is (path, line, "Skipped: reason"); anything else is shown as it is.
     if isinstance(longrepr, tuple) and len(longrepr) == 3:
         path, line, message = longrepr
@@ -132,7 +133,7 @@ def _skip_reason(longrepr) -> str:
     return str(longrepr)
 
 
-def _skip_fails_in_ci(report) -> None:
+def _skip_fails_in_ci(report: pytest.TestReport | pytest.CollectReport) -> None:
     if report.skipped and getattr(report, "wasxfail", None) is None and in_ci():
         report.outcome = "failed"
         report.longrepr = (
@@ -142,14 +143,18 @@ def _skip_fails_in_ci(report) -> None:
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_runtest_makereport(item, call):
+def pytest_runtest_makereport(
+    item: pytest.Item, call: pytest.CallInfo[None]
+) -> Generator[None, pytest.TestReport, pytest.TestReport]:
     report = yield
     _skip_fails_in_ci(report)
     return report
 
 
 @pytest.hookimpl(wrapper=True)
-def pytest_make_collect_report(collector):
+def pytest_make_collect_report(
+    collector: pytest.Collector,
+) -> Generator[None, pytest.CollectReport, pytest.CollectReport]:
     report = yield
     _skip_fails_in_ci(report)
     return report
