@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdSkel
 
-from tests.conftest import run_cli, write_bound_human
+from tests.helpers import run_cli, write_bound_human
 
 # find_spec locates bpy without importing it into this (pxr) process.
 pytestmark = pytest.mark.skipif(
@@ -128,6 +128,7 @@ def _human(tmp_path: Path) -> Path:
 CASES = {"human": (_human, 1, [2, 3]), "demo": (_demo, None, [0, 30, 47])}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("smooth", [False, True], ids=["rigid", "smooth"])
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_blender_deforms_like_pixar_bake(case: str, smooth: bool, tmp_path: Path) -> None:

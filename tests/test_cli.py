@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from pxr import Usd, UsdGeom
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.stage.validation import validate
 
 REPO = Path(__file__).resolve().parents[1]
@@ -232,6 +232,7 @@ def test_help_lists_every_command() -> None:
     assert "--at X Y Z" in r.out and "--limits MIN:MAX" in r.out
 
 
+@pytest.mark.slow
 def test_console_script_runs_in_a_subprocess(tmp_path: Path) -> None:
     """The installed entry point (or the module) works as a separate process."""
     out = tmp_path / "s.usda"

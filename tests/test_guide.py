@@ -36,14 +36,13 @@ import pytest
 from pxr import Usd, UsdGeom
 
 from tests import usdview_standin
-from tests.conftest import run_cli
+from tests.helpers import REPO, run_cli
 from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.model import schema as S
 from usd_artbody.model.body import Body
 from usd_artbody.stage.authoring import has_api
 from usd_artbody.stage.validation import validate
 
-REPO = Path(__file__).resolve().parents[1]
 GUIDE = REPO / "docs" / "guide.md"
 ROBOTCOP = Path("/usr/share/inventor/data/models/robots/robotcop.iv")
 PROMPT = re.compile(r"^(\S+\*? @\S+> )(.*)$")
@@ -339,7 +338,9 @@ def _link_end(stage: Usd.Stage, joint: str, time: float) -> np.ndarray:
     return ends[rig.index(joint)]
 
 
+@pytest.mark.slow
 def test_the_guide_runs_and_says_true(tmp_path: Path) -> None:
+    pytest.importorskip("matplotlib", reason="the guide renders: pip install -e .[render]")
     if not ROBOTCOP.is_file():
         pytest.fail("inventor-data is not installed")
     (tmp_path / "examples").symlink_to(REPO / "examples", target_is_directory=True)

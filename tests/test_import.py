@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pxr import Usd, UsdGeom, UsdShade
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
 from usd_artbody.formats.mesh_file import MeshWarning
 from usd_artbody.formats.table import load_geometry
 from usd_artbody.stage.validation import validate

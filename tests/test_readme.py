@@ -12,9 +12,10 @@ from pathlib import Path
 import pytest
 from pxr import Usd
 
+from tests.helpers import REPO
 from usd_artbody.stage.validation import validate
 
-REPO = Path(__file__).resolve().parents[1]
+pytest.importorskip("matplotlib", reason="the tour renders: pip install -e .[render]")
 
 
 def _blocks_after(heading_text: str) -> list[str]:
@@ -25,6 +26,7 @@ def _blocks_after(heading_text: str) -> list[str]:
     return re.findall(r"```sh\n(.*?)```", part, flags=re.S)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("heading", ["## A short tour"])
 def test_readme_tour_runs(heading: str, tmp_path: Path) -> None:
     if not Path("/usr/share/inventor/data/models/robots/robotcop.iv").is_file():

@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from pxr import Usd, UsdGeom
 
-from tests.conftest import run_cli
+from tests.helpers import run_cli
+
+pytest.importorskip("matplotlib", reason="rendering needs matplotlib: pip install -e .[render]")
 
 SIZE = 400
 

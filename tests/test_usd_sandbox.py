@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from pxr import Sdf, Usd
 
-from tests.conftest import run_cli
+from tests.helpers import DATA, run_cli
 from usd_artbody.errors import InputError
 from usd_artbody.formats.skeleton_sources import skeleton_spec_of
 from usd_artbody.formats.table import load_geometry
@@ -26,7 +26,6 @@ from usd_artbody.formats.usd.assets import OutsideAssetError, UsdLayerError, ope
 from usd_artbody.formats.usd.meshes import load_usd_meshes
 from usd_artbody.stage.authoring import open_stage
 
-DATA = Path(__file__).resolve().parent / "data"
 SANDBOX = DATA / "usd_sandbox"
 INPUT = SANDBOX / "input"
 
@@ -262,6 +261,7 @@ def test_uris_are_refused(tmp_path: Path, uri: str):
         open_input_stage(main)
 
 
+@pytest.mark.slow
 def test_search_paths_resolving_outside_are_refused(tmp_path: Path):
     """``@model.usda@`` is a search path: USD looks next to the layer, then along
     PXR_AR_DEFAULT_SEARCH_PATH. Found outside, it is refused (the resolver reads that variable
