@@ -19,8 +19,9 @@ import usd_artbody  # noqa: F401  (registers the schema plugin)
 from usd_artbody.commands import Editor
 from usd_artbody.frontends import cli
 from usd_artbody.kinematics.rig import Rig
+from usd_artbody.model.body_build import build_body
 from usd_artbody.model.faceset import FaceSet
-from usd_artbody.model.skeleton_spec import SkeletonSpec, build_body, from_json, load_template
+from usd_artbody.model.skeleton_spec import SkeletonSpec, from_json, load_template
 from usd_artbody.stage.authoring import save_layer
 from usd_artbody.stage.mesh_authoring import author_facesets
 from usd_artbody.templates.sample_data import procedural_human

@@ -283,6 +283,15 @@ def _read_only_dir(path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
             return real(*args, dir=dir, prefix=prefix, suffix=suffix, **kw)
 
         monkeypatch.setattr(tempfile, "mkstemp", refuse)
+        real_open = os.open
+
+        def refuse_open(file, flags, *args, **kw):
+            inside = Path(os.fsdecode(file)).resolve().parent == path.resolve()
+            if inside and flags & os.O_CREAT:
+                raise PermissionError(errno.EACCES, "Permission denied", os.fsdecode(file))
+            return real_open(file, flags, *args, **kw)
+
+        monkeypatch.setattr(os, "open", refuse_open)
     return path
 
 
@@ -304,7 +313,7 @@ def test_unwritable_output_is_one_line_naming_it(
     finally:
         folder.chmod(0o755)
     assert r.code == 1 and r.out == "", r
-    assert r.err.count("\n") == 1 and f"{out}: cannot write (Permission denied)" in r.err, r
+    assert r.err.count("\n") == 1 and f"cannot write {out}: Permission denied" in r.err, r
     assert ".tmp" not in r.err and "internal error" not in r.err
     assert list(folder.iterdir()) == []
 

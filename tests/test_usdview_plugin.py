@@ -91,6 +91,7 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Skeleton JSON...",
         "BVH...",
         "Picture...",
+        "Physics...",
     ]
     for cmd in all_commands():  # one command plugin per registry command
         plugin = host.registry.getCommandPlugin(f"ArtBody.{cmd.name}")
@@ -208,6 +209,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     assert len(trimesh.load(str(glb), force="scene").geometry) > 0
     run(("Export", "Picture..."), {"output": str(tmp_path / "p.png")}, expect="rendered")
     assert (tmp_path / "p.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    run(("Export", "Physics..."), {"output": str(tmp_path / "ph.usda")}, expect="rigid bodies")
+    assert Usd.Stage.Open(str(tmp_path / "ph.usda")).GetPrimAtPath("/Human")
     # The read-only commands: results in the status bar, the stage and its journal untouched.
     before = host.stage.GetRootLayer().ExportToString()
     run(("Inspect", "Joint Tree..."), {}, expect="/Human  body, 20 joints")

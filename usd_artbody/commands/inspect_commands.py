@@ -110,7 +110,7 @@ def fk(ctx, time: float | None) -> Result:
     rig = Rig.from_body(body, time)
     q, t = read_local(body, rig, time)
     origin, end = rig.link_points(rig.world_matrices(q, t))
-    rows = [
+    rows: list[dict[str, Any]] = [
         {
             "id": int(rig.ids[i]),
             "name": rig.names[i],

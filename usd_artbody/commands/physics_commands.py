@@ -16,6 +16,7 @@ from usd_artbody.physics import COLLISION_CHOICES, PhysicsOptions, export_physic
             "path",
             "the physics stage to write (.usda/.usdc)",
             required=True,
+            short="-o",
             metavar="OUT.usda",
         ),
         Param(
@@ -39,6 +40,7 @@ from usd_artbody.physics import COLLISION_CHOICES, PhysicsOptions, export_physic
         Param("drives", "bool", "PhysicsDriveAPI targets following the keyed motion"),
     ],
     group="Export",
+    edits=False,
 )
 def export_physics_command(ctx, output, density, collision, stacked_joints, drives) -> Result:
     report = export_physics(
@@ -54,7 +56,7 @@ def export_physics_command(ctx, output, density, collision, stacked_joints, driv
     )
     notes = f"; {len(report.warnings)} warning(s)" if report.warnings else ""
     return Result(
-        f"{output}: {len(report.bodies)} rigid bodies, {len(report.joints)} joints, "
-        f"{report.total_mass:.3g} kg{notes}",
+        f"exported {len(report.bodies)} rigid bodies, {len(report.joints)} joints, "
+        f"{report.total_mass:.3g} kg{notes} to {output}",
         report.to_dict(),
     )

@@ -176,6 +176,7 @@ def _load() -> None:
         ik_commands,
         inspect_commands,
         motion_commands,
+        physics_commands,
     )
 
 

@@ -608,14 +608,14 @@ def _os_error_line(args, exc: OSError) -> str:
     if out is not None and (
         name is None or Path(os.fsdecode(name)).resolve().parent == Path(out).resolve().parent
     ):
-        return f"{out}: cannot write ({reason})"
+        return f"cannot write {out}: {reason}"
     return f"{os.fsdecode(name) if name else getattr(args, 'stage', '?')}: {reason}"
 
 
 def _error_line(args, message: str) -> str:
     msg = user_text(message)
     stage = getattr(args, "stage", None)
-    if stage and stage not in msg:
+    if stage and stage not in msg and not msg.startswith("cannot write "):
         msg = f"{stage}: {msg}"
     return f"artbody {args.command}: error: {msg}"
 

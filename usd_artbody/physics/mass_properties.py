@@ -148,7 +148,7 @@ def combine(parts: list[MassProperties]) -> MassProperties:
     if not parts:
         return MassProperties(0.0, 0.0, np.zeros(3), np.zeros((3, 3)))
     mass = sum(p.mass for p in parts)
-    center = sum(p.mass * p.center for p in parts) / mass
+    center = np.sum([p.mass * p.center for p in parts], axis=0) / mass
     inertia = np.zeros((3, 3))
     for p in parts:
         d = p.center - center

@@ -73,6 +73,7 @@ DISPLAY = {
     "export-skeleton": "Skeleton JSON...",
     "export-bvh": "BVH...",
     "render": "Picture...",
+    "export-physics": "Physics...",
 }
 
 # The output file an export starts with: the stage's file with this suffix.
