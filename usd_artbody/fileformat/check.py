@@ -9,9 +9,11 @@ symbol the binary imports is exported by the usd-core library it links).
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import shutil
 import subprocess
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -57,11 +59,38 @@ def _dynamic_symbols(lib: Path, which: str) -> set[str] | None:
     return {line.split()[-1] for line in run.stdout.splitlines() if line.strip()}
 
 
+def build_info(folder: Path) -> dict:
+    """The build record CMake wrote beside the plugin ({} when missing or unreadable)."""
+    try:
+        return json.loads((folder / "build_info.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def mismatch(folder: Path) -> str | None:
+    """Why the plugin in *folder* cannot load into this interpreter (None: it can)."""
+    info = build_info(folder)
+    if not info:
+        return "no build_info.json beside it (not a built plugin folder)"
+    if info.get("kind") != "usd-core":
+        return None  # built against a studio USD: the host's business
+    here = f"{sys.version_info.major}.{sys.version_info.minor}"
+    if info.get("python") != here:
+        return f"built for CPython {info.get('python')}, this is CPython {here}"
+    if usd_library_of(folder / PLUGIN_LIB) is None:
+        from pxr import Usd
+
+        have = ".".join(map(str, Usd.GetVersion()))
+        return (
+            f"built for usd-core {info.get('usdCore')} ({info.get('usdLibrary')}), "
+            f"the installed usd-core is {have}: rebuild the plugin"
+        )
+    return None
+
+
 def usd_library_of(plugin: Path) -> Path | None:
     """The libusd_ms-*.so the plugin links (found beside the installed pxr)."""
-    from usd_artbody_fileformat import build_info  # type: ignore[import-not-found]
-
-    name = build_info(str(plugin.parent)).get("usdLibrary")
+    name = build_info(plugin.parent).get("usdLibrary")
     spec = importlib.util.find_spec("pxr")
     if not name or spec is None or not spec.submodule_search_locations:
         return None
@@ -95,12 +124,7 @@ def check_plugin() -> list[Finding]:
             )
         )
     for folder in folders:
-        try:
-            from usd_artbody_fileformat import mismatch  # type: ignore[import-not-found]
-
-            why = mismatch(str(folder))
-        except ImportError:
-            why = None
+        why = mismatch(folder)
         findings.append(
             Finding(why is None, f"plugin {folder}: " + (why or "built for this usd-core"))
         )

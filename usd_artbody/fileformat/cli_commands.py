@@ -41,7 +41,7 @@ def cat(path: str, flatten: bool = False) -> str:
         lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
         first = next((ln for ln in lines if "Read" in ln), lines[0] if lines else "")
         reason = first.rsplit(" : ", 1)[-1].strip("'")
-        raise ArtBodyError(f"USD could not open it: {reason}") from None
+        raise ArtBodyError(f"{path}: USD could not open it: {reason}") from None
     if layer is None:
         raise ArtBodyError(f"{path}: USD could not open it")
     return layer.ExportToString()
