@@ -399,9 +399,7 @@ def test_cat_and_check_plugin(plugin, tmp_path):
     assert out["text"].startswith("#usda 1.0") and "def Mesh" in out["text"]
     assert all(f.startswith("ok") for f in out["findings"]), out["findings"]
     assert any(".iv: registered format artbody_iv" in f for f in out["findings"])
-    assert (
-        out["bad"].startswith("ArtBodyError: USD could not open it") and "missing.iv" in out["bad"]
-    )
+    assert out["bad"] == f"ArtBodyError: {tmp_path / 'missing.iv'}: USD could not open it"
 
 
 def test_process_exits_cleanly_after_worker_thread_reads(plugin, tmp_path):
