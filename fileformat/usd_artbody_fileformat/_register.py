@@ -60,9 +60,10 @@ def mismatch(folder: str = PLUGIN_DIR) -> str | None:
     return None
 
 
-def register() -> None:
+def register(folder: str | None = None) -> None:
     """Add the plugin folder to PXR_PLUGINPATH_NAME (once), or say in one line why not."""
-    why = mismatch()
+    folder = folder or PLUGIN_DIR
+    why = mismatch(folder)
     if why is not None:
         os.environ["ARTBODY_FILEFORMAT_UNREGISTERED"] = why
         print(
@@ -72,8 +73,8 @@ def register() -> None:
         )
         return
     paths = [p for p in os.environ.get(_VAR, "").split(os.pathsep) if p]
-    if PLUGIN_DIR not in paths:
-        os.environ[_VAR] = os.pathsep.join([*paths, PLUGIN_DIR])
+    if folder not in paths:
+        os.environ[_VAR] = os.pathsep.join([*paths, folder])
 
 
 register()

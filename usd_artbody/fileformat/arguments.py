@@ -57,12 +57,12 @@ class LayerArgs:
         return repr(sorted(vars(self).items()))
 
 
-def _flag(name: str, value: str) -> bool:
+def _flag(asset: Path, name: str, value: str) -> bool:
     if value in ("1", "true", "yes", "on"):
         return True
     if value in ("0", "false", "no", "off", ""):
         return False
-    raise InputError(f"format argument {name}={value!r}: expected 1 or 0")
+    raise InputError(f"format argument {name}={value!r}: expected 1 or 0", str(asset))
 
 
 def _beside(asset: Path, value: str) -> str:
@@ -101,12 +101,12 @@ def parse_args(asset: str | os.PathLike[str], args: dict[str, str]) -> LayerArgs
             )
     out = LayerArgs(
         skeleton=skeleton,
-        bind=_flag("bind", args.get("bind", "0")),
+        bind=_flag(asset, "bind", args.get("bind", "0")),
         mode=args.get("mode"),
         motion=_beside(asset, args["motion"]) if args.get("motion") else None,
         up_axis=up,
         meters_per_unit=mpu,
-        keep_primitives=_flag("keepPrimitives", args.get("keepPrimitives", "0")),
+        keep_primitives=_flag(asset, "keepPrimitives", args.get("keepPrimitives", "0")),
         name=args.get("name"),
     )
     if ext == "bvh" and (out.bind or up or mpu is not None or out.keep_primitives):
