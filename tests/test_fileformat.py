@@ -1,7 +1,7 @@
 """The USD file format plugin (fileformat/): USD opens our formats as the commands' stages.
 
 The plugin is built once per session (cmake + g++ against the installed usd-core) into a
-cache folder keyed by its sources, unless usd-usd-artbody-fileformat is installed and built for
+cache folder keyed by its sources, unless usd-artbody-fileformat is installed and built for
 this usd-core. Every check runs in a fresh interpreter (USD reads PXR_PLUGINPATH_NAME once)
 with faulthandler and a timeout. Without a compiler the tests skip, except under ``CI``, where
 a missing build fails.
