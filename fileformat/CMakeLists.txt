@@ -13,7 +13,7 @@ set(CMAKE_CXX_VISIBILITY_PRESET hidden)
 add_compile_options(-Wno-deprecated)
 
 # The extensions served, one SdfFileFormat class each (formats.inc, plugInfo.json).
-set(ARTBODY_EXTENSIONS iv bvh glb gltf obj stl ply off CACHE STRING "extensions to register")
+set(ARTBODY_EXTENSIONS iv wrl vrml obj stl ply off gltf glb bvh CACHE STRING "extensions to register")
 option(ARTBODY_USE_PXR_CONFIG "build against a USD found by find_package(pxr)" OFF)
 set(ARTBODY_PLUGIN_NAME artbodyFileFormat)
 

@@ -334,7 +334,7 @@ def test_new_body_goes_into_the_imported_body_in_its_units(tmp_path: Path) -> No
     stage = Usd.Stage.Open(str(stage_path))
     assert UsdGeom.GetStageUpAxis(stage) == "Z" and UsdGeom.GetStageMetersPerUnit(stage) == 0.01
     body = Body.find(stage)
-    assert body.name == "Block" and stage.GetPrimAtPath("/Block/Geom/block")
+    assert body.name == "block" and stage.GetPrimAtPath("/block/Geom/block")
     r = run_cli("fk", stage_path, "--json")
     at = {j["name"]: np.array(j["origin"]) for j in json.loads(r.out)}
     np.testing.assert_allclose(at["pelvis"], [0, 0, 100], atol=1e-6)  # (0, 1, 0) m, Y up

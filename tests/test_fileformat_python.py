@@ -129,3 +129,42 @@ def test_a_build_for_another_usd_core_is_refused_in_one_line(tmp_path):
     assert run.returncode == 0 and run.stdout.strip() == "None"
     refused = [ln for ln in run.stderr.splitlines() if str(other) in ln or "25.5" in ln]
     assert len(refused) == 1 and refused[0].startswith("usd-artbody-fileformat: not registered")
+
+
+def test_cmake_registers_exactly_the_format_tables_extensions():
+    """The C++ side registers one format class per extension listed in CMakeLists.txt; the
+    Python side serves the format table's: the two lists must not drift apart."""
+    import re
+    from pathlib import Path
+
+    from usd_artbody.fileformat.arguments import EXTENSIONS
+
+    cmake = (Path(__file__).resolve().parents[1] / "fileformat" / "CMakeLists.txt").read_text()
+    listed = re.search(r"set\(ARTBODY_EXTENSIONS ([a-z ]+) CACHE", cmake)
+    assert listed is not None
+    assert tuple(listed.group(1).split()) == EXTENSIONS
+
+
+def test_elf_symbols_equal_binutils_nm():
+    """The ABI check's own ELF reader gives the same dynamic symbols as ``nm -D`` (binutils,
+    the independent reference) on usd-core's library."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    from usd_artbody.fileformat.elf_symbols import dynamic_symbols
+
+    nm = shutil.which("nm")
+    assert nm is not None, "binutils' nm is needed (apt-get install binutils)"
+    import pxr
+
+    libs = sorted((Path(pxr.__file__).parents[1] / "usd_core.libs").glob("libusd_ms*"))
+    assert libs, "usd-core's monolithic library was not found"
+    undefined, defined = dynamic_symbols(libs[0])
+
+    def nm_names(flag: str) -> set[str]:
+        out = subprocess.run([nm, "-D", flag, str(libs[0])], capture_output=True, text=True)
+        return {line.split()[-1].split("@")[0] for line in out.stdout.splitlines() if line.strip()}
+
+    assert defined == nm_names("--defined-only") and len(defined) > 10_000
+    assert undefined == nm_names("--undefined-only")

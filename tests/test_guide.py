@@ -413,7 +413,8 @@ def test_the_guide_runs_and_says_true(tmp_path: Path) -> None:
     assert elbow.dof_values(12) == pytest.approx([-100.0], abs=1e-4)
     assert UsdGeom.GetStageUpAxis(stage) == "Z"
     assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(0.001)
-    assert not stage.GetPrimAtPath("/Robotcop/Geom")  # the imported meshes, bound in place
+    assert stage.GetDefaultPrim().GetPath() == "/robotcop"  # the file name, as spelt
+    assert not stage.GetPrimAtPath("/robotcop/Geom")  # the imported meshes, bound in place
     sources = {p.GetAttribute("artbody:sourceFile").Get() for p in _pieces(stage)}
     assert sources == {str(ROBOTCOP)}
 

@@ -42,12 +42,12 @@ def test_import_cubeman(models: Path, tmp_path: Path, keep: bool) -> None:
     stage = Usd.Stage.Open(str(out))
     assert validate(stage) == []
     body = stage.GetDefaultPrim()
-    assert body.GetName() == "Cubeman" and "ArtBodyRootAPI" in body.GetAppliedSchemas()
+    assert body.GetName() == "cubeMan" and "ArtBodyRootAPI" in body.GetAppliedSchemas()
     geom = body.GetChild("Geom").GetChildren()
     assert len(geom) == 19
     assert {p.GetTypeName() for p in geom} == ({"Cube"} if keep else {"Mesh"})
     # World bounds equal SGI's (from the issue) and the reader's own.
-    lo, hi = _world_bbox(stage, "/Cubeman/Geom")
+    lo, hi = _world_bbox(stage, "/cubeMan/Geom")
     np.testing.assert_allclose(lo, [-0.250, -0.972, -0.094], atol=6e-4)
     np.testing.assert_allclose(hi, [0.250, 0.780, 0.277], atol=6e-4)
     facesets = load_geometry(src)
@@ -82,10 +82,10 @@ def test_import_robotcop_counts(models: Path, tmp_path: Path) -> None:
     stage = Usd.Stage.Open(str(out))
     assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(0.001)
     assert validate(stage) == []
-    lo, hi = _world_bbox(stage, "/Robotcop/Geom")
+    lo, hi = _world_bbox(stage, "/robotcop/Geom")
     np.testing.assert_allclose(lo, [-305.5, -644.8, -481.8], atol=0.06)
     np.testing.assert_allclose(hi, [263.0, 222.6, 818.2], atol=0.06)
-    prims = stage.GetPrimAtPath("/Robotcop/Geom").GetChildren()
+    prims = stage.GetPrimAtPath("/robotcop/Geom").GetChildren()
     assert len({p.GetName() for p in prims}) == 90
     # Normals and colours as the reader gave them (robotcop's facesets all carry normals).
     facesets = load_geometry(models / "robots" / "robotcop.iv")

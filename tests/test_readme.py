@@ -46,6 +46,7 @@ def test_readme_tour_runs(heading: str, tmp_path: Path) -> None:
     robot = Usd.Stage.Open(str(tmp_path / "robotcop.usda"))
     pieces = [p for p in robot.Traverse() if p.HasAttribute("artbody:sourceFaceIndices")]
     assert len(pieces) >= 90
-    assert not robot.GetPrimAtPath("/Robotcop/Geom")  # the imported meshes became the pieces
+    assert robot.GetDefaultPrim().GetPath() == "/robotcop"  # the file name, as spelt
+    assert not robot.GetPrimAtPath("/robotcop/Geom")  # the imported meshes became the pieces
     for name in ("robotcop.usdz", "robotcop12.glb", "robotcop.png", "report.txt"):
         assert (tmp_path / name).stat().st_size > 0, name

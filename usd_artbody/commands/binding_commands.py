@@ -177,12 +177,9 @@ def _adopt_units(ctx, geometry, result) -> None:
     """A skeleton calibrated onto a USD geometry stage now lives in that stage's units: take
     its metersPerUnit (other formats carry no units). Read from the root layer's metadata,
     where stage metadata lives, so the geometry is not composed a second time."""
-    if result.calibration.mode == "none" or Path(geometry).suffix.lower() not in (
-        ".usd",
-        ".usda",
-        ".usdc",
-        ".usdz",
-    ):
+    from usd_artbody.formats.table import USD_EXTENSIONS
+
+    if result.calibration.mode == "none" or Path(geometry).suffix.lower() not in USD_EXTENSIONS:
         return
     layer = Sdf.Layer.FindOrOpen(str(geometry))
     if layer is None or not layer.pseudoRoot.HasInfo("metersPerUnit"):

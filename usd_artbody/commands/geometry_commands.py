@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pxr import Sdf, Tf, Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom
 
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import ArtBodyError, StageError
+from usd_artbody.formats import names
 from usd_artbody.formats.table import load_geometry
 from usd_artbody.kinematics.rotations import up_axis_turn
 from usd_artbody.model.body import Body
@@ -69,7 +70,7 @@ def import_geometry(
         body = None
         created = True
     if body is None:
-        body_name = name or Tf.MakeValidIdentifier(Path(geometry).stem.capitalize() or "Body")
+        body_name = name or names.body_name(geometry)
         ctx.touch(Sdf.Path.absoluteRootPath)
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
         own_up, own_mpu = _usd_units(geometry)

@@ -12,13 +12,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats.geometry import INVENTOR, MESHES
+from usd_artbody.formats import table
 from usd_artbody.model.skeleton_spec import TEMPLATES
 
-#: Extensions the plugin serves: the geometry readers' (not USD's own) and BVH's.
-GEOMETRY_EXTENSIONS: tuple[str, ...] = tuple(e.lstrip(".") for e in (".iv", *MESHES))
+#: Extensions the plugin serves, from the one format table: every geometry format that is not
+#: USD's own, and BVH (a skeleton with its motion). ``fileformat/CMakeLists.txt`` registers
+#: the same list (a test holds them equal).
+GEOMETRY_EXTENSIONS: tuple[str, ...] = tuple(
+    e.lstrip(".") for e in table.extensions("geometry") if e not in table.USD_EXTENSIONS
+)
 EXTENSIONS: tuple[str, ...] = (*GEOMETRY_EXTENSIONS, "bvh")
-assert all("." + e in INVENTOR + MESHES for e in GEOMETRY_EXTENSIONS)
 
 #: name -> help, in the order the docs list them.
 ARGUMENTS: dict[str, str] = {

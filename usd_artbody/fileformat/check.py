@@ -11,13 +11,12 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
-import shutil
-import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from usd_artbody.fileformat.arguments import EXTENSIONS
+from usd_artbody.fileformat.elf_symbols import dynamic_symbols
 
 PLUGIN_LIB = "libartbodyFileFormat.so"
 
@@ -49,14 +48,10 @@ def plugin_folders() -> list[Path]:
 
 
 def _dynamic_symbols(lib: Path, which: str) -> set[str] | None:
-    nm = shutil.which("nm")
-    if nm is None:
+    symbols = dynamic_symbols(lib)
+    if symbols is None:
         return None
-    flag = "--undefined-only" if which == "undefined" else "--defined-only"
-    run = subprocess.run([nm, "-D", flag, str(lib)], capture_output=True, text=True, check=False)
-    if run.returncode != 0:
-        return None
-    return {line.split()[-1] for line in run.stdout.splitlines() if line.strip()}
+    return symbols[0] if which == "undefined" else symbols[1]
 
 
 def build_info(folder: Path) -> dict:
@@ -100,7 +95,8 @@ def usd_library_of(plugin: Path) -> Path | None:
 
 
 def abi_missing(plugin: Path, usd_lib: Path) -> list[str] | None:
-    """The pxr symbols *plugin* imports that *usd_lib* does not export (None: no ``nm``)."""
+    """The pxr symbols *plugin* imports that *usd_lib* does not export (None: either is not an
+    ELF64 library)."""
     wanted = _dynamic_symbols(plugin, "undefined")
     have = _dynamic_symbols(usd_lib, "defined")
     if wanted is None or have is None:

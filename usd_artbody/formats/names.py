@@ -30,8 +30,17 @@ def identifier(name: str, default: str = "unnamed") -> str:
 
 
 def body_name(path: str | os.PathLike[str], default: str = "Body") -> str:
-    """The body prim name a file gets: its stem as an identifier, spelt as in the file name
-    (``RiggedFigure.glb`` -> ``RiggedFigure``)."""
+    """The body prim name a file gets, spelt as in the source: a USD file's default prim
+    (``mannequin.usda`` holding ``/Mannequin`` -> ``Mannequin``), else the file's stem as an
+    identifier (``RiggedFigure.glb`` -> ``RiggedFigure``, ``robotcop.iv`` -> ``robotcop``)."""
+    from usd_artbody.formats.table import USD_EXTENSIONS
+
+    if Path(path).suffix.lower() in USD_EXTENSIONS:
+        from pxr import Sdf
+
+        layer = Sdf.Layer.FindOrOpen(os.fspath(path))
+        if layer is not None and layer.defaultPrim:
+            return identifier(layer.defaultPrim, default)
     return identifier(Path(path).stem, default)
 
 

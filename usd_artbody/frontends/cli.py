@@ -131,6 +131,12 @@ def _add_json(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _fileformat_help() -> str:
+    from usd_artbody.fileformat.cli_commands import FORMAT_ARGS_HELP
+
+    return FORMAT_ARGS_HELP
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``artbody`` parser: global options, the adapters, one subcommand per command."""
     parser = _Parser(
@@ -138,7 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Articulated bodies on OpenUSD stages: build, inspect and edit typed, "
         "limited joint trees (after Choi, 'Articulated Body Editing System', 1997).",
         epilog="JOINT is a unique joint name, a prim path or #ID. Values may come before or "
-        "after options. Run 'artbody CMD --help' for one command.",
+        "after options. Run 'artbody CMD --help' for one command. " + _fileformat_help(),
     )
     parser.add_argument("--version", action="version", version=f"usd-artbody {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
@@ -151,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
+    from usd_artbody.fileformat.cli_commands import add_parsers as add_fileformat_parsers
+
+    add_fileformat_parsers(sub)  # 'cat' and 'check-plugin'
 
     p = sub.add_parser(
         "demo",
@@ -636,7 +645,7 @@ def _main(args) -> int:
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
         with reporting(stderr_reporter() if show else None):
-            return _handler(args.command)(args)
+            return (getattr(args, "handler", None) or _handler(args.command))(args)
     except ArtBodyError as exc:
         if args.verbose:
             raise
