@@ -46,6 +46,10 @@ import numpy as np
 VISIBLE_COS = 0.1
 """Bone point c is visible from vertex v (outward normal n) when (c - v)·n < VISIBLE_COS·|c - v|."""
 
+HEAT_SCALE = 3.0
+"""c in H_jj = c / d_j² (Baran & Popović use 1; 3 measured best on CesiumMan and MakeHuman
+against artist weights, see docs/binding.md)."""
+
 WELD_TOLERANCE = 1e-6
 """Points closer than this times the mesh's bounding-box diagonal are one vertex."""
 
@@ -173,10 +177,19 @@ def nearest_visible_bone(
     normals: np.ndarray,
     origins: np.ndarray,
     ends: np.ndarray,
+    guard_start: np.ndarray | None = None,
+    guard_end: np.ndarray | None = None,
     chunk: int = 8192,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per point: its nearest visible bone (-1: none) and distance, and its nearest bone and
-    distance regardless of visibility (see the module docstring for the test)."""
+    distance regardless of visibility (see the module docstring for the test). "Nearest" is
+    :func:`~usd_artbody.binding.nearest_bone.element_scores`' distance with joint boundaries
+    respected (*guard_start*/*guard_end*: a point past a joint plane shared with the parent or
+    a child is penalised), the returned distances plain distances."""
+    from usd_artbody.binding.nearest_bone import element_scores
+
+    gs = np.zeros(len(origins), bool) if guard_start is None else guard_start
+    ge = np.zeros(len(origins), bool) if guard_end is None else guard_end
     n = len(points)
     vis_j = np.full(n, -1, dtype=np.int64)
     vis_d = np.full(n, np.inf)
@@ -187,13 +200,15 @@ def nearest_visible_bone(
         closest, dist = segment_closest(p, origins, ends)
         toward = np.einsum("mkj,mj->mk", closest - p[:, None, :], normals[s : s + chunk])
         visible = toward < VISIBLE_COS * dist
-        near_j[s : s + chunk] = np.argmin(dist, axis=1)
-        near_d[s : s + chunk] = dist[np.arange(len(p)), near_j[s : s + chunk]]
-        dv = np.where(visible, dist, np.inf)
-        j = np.argmin(dv, axis=1)
-        ok = np.isfinite(dv[np.arange(len(p)), j])
+        score = element_scores(p, origins, ends, gs, ge)
+        r = np.arange(len(p))
+        near_j[s : s + chunk] = np.argmin(score, axis=1)
+        near_d[s : s + chunk] = dist[r, near_j[s : s + chunk]]
+        sv = np.where(visible, score, np.inf)
+        j = np.argmin(sv, axis=1)
+        ok = np.isfinite(sv[r, j])
         vis_j[s : s + chunk] = np.where(ok, j, -1)
-        vis_d[s : s + chunk] = dv[np.arange(len(p)), j]
+        vis_d[s : s + chunk] = np.where(ok, dist[r, j], np.inf)
     return vis_j, vis_d, near_j, near_d
 
 
@@ -245,6 +260,7 @@ def bone_heat(
     influences: int = 4,
     block: int = 16,
     skin: SkinMesh | None = None,
+    parents: np.ndarray | None = None,
 ) -> HeatWeights:
     """Bone-heat weights of every point (see the module docstring).
 
@@ -260,6 +276,10 @@ def bone_heat(
         Influences kept per point (the largest, normalised).
     skin
         :func:`skin_mesh` of the same points, triangles and bones, when already built.
+    parents
+        (J,) parent of each bone (-1 for a root): joint planes between a deforming bone and its
+        deforming parent or child bound each bone's heat source (a point just past the elbow is
+        the forearm's), as in :mod:`.nearest_bone`.
     """
     import robust_laplacian
     from scipy.sparse import diags
@@ -273,6 +293,11 @@ def bone_heat(
     bones = np.nonzero(act)[0]
     o, e = np.asarray(origins, float)[bones], np.asarray(ends, float)[bones]
     k = min(influences, len(bones))
+    gs = ge = None
+    if parents is not None:
+        from usd_artbody.binding.nearest_bone import guards
+
+        gs, ge = guards(np.asarray(parents), bones)
     sk = skin if skin is not None else skin_mesh(pts, triangles, origins, ends)
     rep, welded, used, v, t = sk.rep, sk.welded, sk.used, sk.points, sk.triangles
     nv = len(v)
@@ -283,7 +308,7 @@ def bone_heat(
     sources = np.zeros(n_joints, dtype=np.int64)
     if nv:
         comp, normals = sk.pieces, sk.normals
-        vis_j, vis_d, near_j, near_d = nearest_visible_bone(v, normals, o, e)
+        vis_j, vis_d, near_j, near_d = nearest_visible_bone(v, normals, o, e, gs, ge)
         # Pieces from which no bone is visible: nearest bones are their sources.
         seen = np.bincount(comp, weights=(vis_j >= 0), minlength=comp.max() + 1)
         blind = seen[comp] == 0
@@ -293,7 +318,7 @@ def bone_heat(
         no_vis = int(np.sum((vis_j < 0) & ~blind))
         has = src_j >= 0
         h = np.zeros(nv)
-        h[has] = 1.0 / np.maximum(src_d[has], 1e-4 * size) ** 2
+        h[has] = HEAT_SCALE / np.maximum(src_d[has], 1e-4 * size) ** 2
         lap, mass = robust_laplacian.mesh_laplacian(v, t.astype(np.int64))
         mh = mass.diagonal() * h
         lu = splu((lap + diags(mh)).tocsc(), permc_spec="MMD_AT_PLUS_A")

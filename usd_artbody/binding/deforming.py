@@ -3,18 +3,23 @@ and eye bones inside a head, IK targets, twist helpers without geometry). Given 
 steal the faces of the bone whose volume they sit in.
 
 Detected from the skin and the links (each bone's **depth**: signed distance of a point of its
-link below the skin, from the nearest skin vertex and its outward normal):
+link below the skin, from the nearest skin vertex and its outward normal). Two kinds of bone
+are *suspect*:
 
-- **outside the skin** — the link's midpoint lies outside the skin by more than 5 % of the
-  link's length: an eye in its socket, a tongue or a jaw bone crossing the mouth cavity, an
-  IK target beside a foot;
+- **outside the skin** — the link's midpoint lies outside the skin by more than 10 % of the
+  link's length: an eye in its socket, a tongue or a jaw bone crossing the mouth cavity;
 - **on the skin** — a non-root bone whose head lies on the skin (within 0.1 % of the skin's
   size) and whose link stays in a shell thinner than a quarter of its length: the facial
-  "muscle" bones anchored at skin vertices, surface helpers;
-- **inside another bone's volume** — a bone with at least 8 descendants, at least half of
-  them and half of its children outside or on the skin, carries a helper rig (a face rig
-  under the head): its whole subtree is taken out, the bone itself kept (the head keeps the
-  face);
+  "muscle" bones anchored at skin vertices, surface helpers.
+
+A suspect alone may be a thin toe, so suspects are excluded only as a group or when clearly
+apart from the skin:
+
+- **a helper rig inside another bone's volume** — a bone with at least 8 descendants, at
+  least half of them and half of its children suspect (a face rig under the head): its whole
+  subtree is taken out, the bone itself kept (the head keeps the face);
+- **wholly outside** — head, middle and end of the link all outside the skin by more than 1 %
+  of the skin's size: an IK target or pole beside the limb;
 - **no skin around its link** needs no rule: a bone that is no vertex's nearest visible bone
   gets no heat (:mod:`.bone_heat`), and is reported as such.
 
@@ -33,7 +38,10 @@ OUTSIDE = 0.1
 """A midpoint outside the skin by more than this x the link's length: outside."""
 
 SURFACE = 1e-3
-"""A head within this x the skin's bounding-box diagonal of the skin: on the skin."""
+"""A head within this x the skin's bounding-box diagonal: on the skin."""
+
+APART = 0.01
+"""A link outside the skin by more than this x the skin's diagonal all along: wholly outside."""
 
 SHELL = 0.25
 """A link on the skin whose midpoint is less than this x its length deep: a surface bone."""
@@ -54,9 +62,7 @@ class Deforming:
         return list(self.reasons)
 
 
-def signed_depth(
-    queries: np.ndarray, points: np.ndarray, normals: np.ndarray
-) -> np.ndarray:
+def signed_depth(queries: np.ndarray, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """Depth of query points below the skin (positive inside), by the nearest skin vertex."""
     from scipy.spatial import cKDTree
 
@@ -81,9 +87,16 @@ def _descendants(parents: np.ndarray) -> list[list[int]]:
     return out
 
 
-def _helper_rigs(mask: np.ndarray, reasons: dict[str, str], parents: np.ndarray, names) -> None:
-    """Take out the subtree of a bone whose descendants are mostly surface/outside bones."""
-    flagged = ~mask.copy()
+def _helper_rigs(
+    mask: np.ndarray,
+    reasons: dict[str, str],
+    parents: np.ndarray,
+    names: list[str],
+    suspect: dict[int, str],
+) -> None:
+    """Take out the subtree of a bone whose descendants are mostly suspect."""
+    flagged = np.zeros(len(mask), dtype=bool)
+    flagged[list(suspect)] = True
     for a, desc in enumerate(_descendants(parents)):
         if len(desc) < RIG_DESCENDANTS or not mask[a]:
             continue
@@ -93,9 +106,10 @@ def _helper_rigs(mask: np.ndarray, reasons: dict[str, str], parents: np.ndarray,
             for c in desc:
                 if mask[c]:
                     mask[c] = False
+                    why = f"; {suspect[c]}" if c in suspect else ""
                     reasons[names[c]] = (
-                        f"inside {names[a]}'s volume ({bad} of its {len(desc)} descendants "
-                        "are outside or on the skin)"
+                        f"helper rig inside {names[a]}'s volume ({bad} of its {len(desc)} "
+                        f"descendants outside or on the skin{why})"
                     )
 
 
@@ -120,18 +134,19 @@ def deforming_bones(
         length = np.linalg.norm(ends - origins, axis=1)
         head = signed_depth(origins, points, normals)
         mid = signed_depth(0.5 * (origins + ends), points, normals)
+        end = signed_depth(ends, points, normals)
+        suspect: dict[int, str] = {}
         for j in range(n):
             if length[j] <= 0:
                 continue
             if mid[j] < -OUTSIDE * length[j]:
-                mask[j] = False
-                reasons[names[j]] = f"outside the skin (link midpoint {-mid[j]:.3g} outside)"
+                suspect[j] = f"link midpoint {-mid[j]:.3g} outside the skin"
             elif parents[j] >= 0 and abs(head[j]) <= SURFACE * size and mid[j] < SHELL * length[j]:
+                suspect[j] = f"head on the skin, link {mid[j]:.3g} deep at its middle"
+            if max(head[j], mid[j], end[j]) < -APART * size:
                 mask[j] = False
-                reasons[names[j]] = (
-                    f"on the skin (head on the surface, link {mid[j]:.3g} deep at its middle)"
-                )
-        _helper_rigs(mask, reasons, np.asarray(parents), names)
+                reasons[names[j]] = "wholly outside the skin"
+        _helper_rigs(mask, reasons, np.asarray(parents), names, suspect)
     for j, name in enumerate(names):
         if any(fnmatchcase(name, p) for p in exclude):
             mask[j] = False
