@@ -237,7 +237,9 @@ def _blender_worker(job_path: str) -> int:
         to_file = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], float)  # Blender Z-up -> glTF
     for mod in list(mesh.modifiers):
         mesh.modifiers.remove(mod)
-    mesh.parent = None
+    keep = mesh.matrix_world.copy()
+    mesh.parent = None  # unparented, the mesh keeps its place in the world
+    mesh.matrix_world = keep
     mesh.vertex_groups.clear()
     bpy.ops.object.select_all(action="DESELECT")
     if job["merge"]:
@@ -254,9 +256,9 @@ def _blender_worker(job_path: str) -> int:
     bpy.context.view_layer.objects.active = arm
     bpy.ops.object.parent_set(type="ARMATURE_AUTO")
     seconds = time.perf_counter() - t
-    mw = np.array(mesh.matrix_world)
+    # Mesh-local coordinates, back in the file's axes: the space our points are in (a glTF
+    # skin's mesh space, the OBJ's own).
     co = np.array([v.co for v in mesh.data.vertices], float)
-    world = co @ mw[:3, :3].T + mw[:3, 3]
     groups = [g.name for g in mesh.vertex_groups]
     w = np.zeros((len(co), max(1, len(groups))))
     for v in mesh.data.vertices:
@@ -264,7 +266,7 @@ def _blender_worker(job_path: str) -> int:
             w[v.index, g.group] = g.weight
     np.savez(
         job["out"],
-        points=world @ to_file.T,
+        points=co @ to_file.T,
         groups=np.array(groups or ["-"]),
         weights=w,
         seconds=seconds,

@@ -104,15 +104,22 @@ def test_robotcop_bound_with_its_skeleton(robots: Path, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(
-    "model,face_min,neighbour_min",
+    "model,rigid,face_min,neighbour_min",
     [
-        ("CesiumMan.glb", 0.90, 0.99),
-        ("RiggedSimple.glb", 0.99, 1.0),
-        ("SimpleSkin.gltf", 0.99, 1.0),
+        # A single-mesh skin takes the bone-heat path (argmax of the smooth field). Blender
+        # 4.2's bone heat on the same meshes (benchmarks/bench_binding_quality.py): CesiumMan
+        # 81.6 %, RiggedSimple 50.0 % (96 vertices left unweighted), SimpleSkin 0 % (fails).
+        ("CesiumMan.glb", "auto", 0.92, 0.995),
+        ("RiggedSimple.glb", "auto", 0.88, 1.0),
+        ("SimpleSkin.gltf", "auto", 0.99, 1.0),
+        # The paper's pipeline (nearest link, joint boundaries) on the same skins.
+        ("CesiumMan.glb", "pipeline", 0.90, 0.99),
+        ("RiggedSimple.glb", "pipeline", 0.99, 1.0),
+        ("SimpleSkin.gltf", "pipeline", 0.99, 1.0),
     ],
 )
 def test_gltf_rebound_against_artist_weights(
-    model: str, face_min: float, neighbour_min: float
+    model: str, rigid: str, face_min: float, neighbour_min: float
 ) -> None:
     """Strip the artist's weights, bind to the model's own skeleton, score against them."""
     sk = load_gltf_skin(GLTF / model)
@@ -123,7 +130,10 @@ def test_gltf_rebound_against_artist_weights(
         fs = m.faceset
         truth = to_rig[face_truth(fs, m.joints, m.weights, len(sk.joint_names))]
         stripped = FaceSet(fs.name, fs.points, fs.face_vertex_counts, fs.face_vertex_indices)
-        result = bind_facesets([stripped], skeleton_array(rig), BindOptions(calibration="none"))
+        result = bind_facesets(
+            [stripped], skeleton_array(rig), BindOptions(calibration="none", rigid=rigid)
+        )
+        assert result.paths[0]["path"] == ("bone heat" if rigid == "auto" else "pipeline")
         s = score(fs, result.face_elements(0), truth, rig.parents)
         faces += s.faces
         hits += s.face_accuracy * s.faces
@@ -132,16 +142,23 @@ def test_gltf_rebound_against_artist_weights(
     assert near / faces >= neighbour_min
 
 
-def test_cesiumman_figures() -> None:
-    """The figures recorded in BENCHMARKS.md (within a rounding step)."""
+@pytest.mark.parametrize(
+    "rigid,face,area,neighbour",
+    [("auto", 0.922, 0.873, 0.998), ("pipeline", 0.920, 0.877, 0.996)],
+)
+def test_cesiumman_figures(rigid: str, face: float, area: float, neighbour: float) -> None:
+    """The figures recorded in docs/binding.md (within a rounding step): bone heat, and the
+    paper's pipeline."""
     sk = load_gltf_skin(GLTF / "CesiumMan.glb")
     _, rig = _rig(skeleton_spec_from_skin(sk, "CesiumMan"))
     to_rig = np.array([rig.names.index(n) for n in sk.joint_names])
     m = sk.meshes[0]
     truth = to_rig[face_truth(m.faceset, m.joints, m.weights, len(sk.joint_names))]
-    result = bind_facesets([m.faceset], skeleton_array(rig), BindOptions(calibration="none"))
+    result = bind_facesets(
+        [m.faceset], skeleton_array(rig), BindOptions(calibration="none", rigid=rigid)
+    )
     s = score(m.faceset, result.face_elements(0), truth, rig.parents)
     assert s.faces == 4672
-    assert s.face_accuracy == pytest.approx(0.920, abs=0.002)
-    assert s.area_accuracy == pytest.approx(0.877, abs=0.002)
-    assert s.neighbour_accuracy == pytest.approx(0.996, abs=0.002)
+    assert s.face_accuracy == pytest.approx(face, abs=0.002)
+    assert s.area_accuracy == pytest.approx(area, abs=0.002)
+    assert s.neighbour_accuracy == pytest.approx(neighbour, abs=0.002)

@@ -2,6 +2,16 @@
 overlapping -> grouping -> connection -> split -> binding. Pure numpy: FaceSets and a
 skeleton array in, a :class:`BindResult` out (what goes under which joint, and why); writing
 it to a stage is :mod:`usd_artbody.binding.stage_writer`.
+
+Two paths for the split, chosen per faceset and recorded in :attr:`BindResult.paths`:
+
+- **bone heat** (``rigid="auto"`` for a *whole skin*, one mesh around most of the skeleton as
+  the grouping test finds it; ``rigid="heat"`` for every faceset spanning several elements):
+  smooth weights by bone heat over the faceset's candidate bones that deform it
+  (:mod:`.smooth`), each face to the argmax of its corners' summed weights, so the rigid
+  pieces and the smooth skin agree; the weights are kept in :attr:`BindResult.smooth`;
+- **the paper's faceset pipeline** (multi-part models, ``rigid="pipeline"``): the split of
+  3.3.4 (bind_flag, or nearest link with joint boundaries).
 """
 
 from __future__ import annotations
@@ -10,8 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from usd_artbody.binding.bone_heat import face_joints
 from usd_artbody.binding.candidate_table import CandidateTable
 from usd_artbody.binding.connection import CASE_NAMES, connection_test
+from usd_artbody.binding.fit import check_fit, fit_score
 from usd_artbody.binding.grouping import grouping_test
 from usd_artbody.binding.nearest_bone import _segment_terms
 from usd_artbody.binding.overlapping import overlapping_test
@@ -23,6 +35,7 @@ from usd_artbody.binding.segmentation import (
     calibrated,
     element_boxes,
 )
+from usd_artbody.binding.smooth import SmoothBind, smooth_bind
 from usd_artbody.binding.split import SPLIT_MODES, choose_bind_flag, split_general, split_paper
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.model.faceset import FaceSet
@@ -36,7 +49,11 @@ class BindOptions:
     mode: ``"general"`` (nearest link, any orientation) or ``"paper"`` (bind_flag 10/11/20/21)
     for splitting; calibration: ``"axis"`` (eq. 3), ``"uniform"`` or ``"none"``; thickness and
     min_thickness: element box size (see :mod:`.segmentation`); grouping: run the grouping test
-    (off: every overlap stays a candidate).
+    (off: every overlap stays a candidate); rigid: ``"auto"`` (bone heat for whole skins, the
+    pipeline for parts), ``"heat"`` or ``"pipeline"``; exclude / include: ``fnmatch``
+    patterns of joints that do not / do deform (:mod:`.deforming`); detect: detect
+    non-deforming bones; strict: a skeleton that does not fit the skin is an error, not a
+    warning (:mod:`.fit`).
     """
 
     mode: str = "general"
@@ -44,12 +61,22 @@ class BindOptions:
     thickness: float = 0.25
     min_thickness: float = 0.02
     grouping: bool = True
+    rigid: str = "auto"
+    exclude: tuple[str, ...] = ()
+    include: tuple[str, ...] = ()
+    detect: bool = True
+    strict: bool = False
 
     def check(self) -> None:
         if self.mode not in SPLIT_MODES:
             raise ArtBodyError(f"unknown binding mode {self.mode!r} (general or paper)")
         if self.calibration not in CALIBRATION_MODES:
             raise ArtBodyError(f"unknown calibration {self.calibration!r}")
+        if self.rigid not in RIGID_PATHS:
+            raise ArtBodyError(f"unknown rigid path {self.rigid!r} (auto, heat or pipeline)")
+
+
+RIGID_PATHS = ("auto", "heat", "pipeline")
 
 
 @dataclass
@@ -80,6 +107,9 @@ class BindResult:
     grouping: list[dict] = field(default_factory=list)
     splits: list[dict] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    paths: list[dict] = field(default_factory=list)  # per input faceset: path and why
+    smooth: dict[int, SmoothBind] = field(default_factory=dict)  # faceset -> heat weights
+    fit: dict = field(default_factory=dict)  # the fit check's figures
 
     def face_elements(self, faceset: int) -> np.ndarray:
         """The element of every face of one input faceset."""
@@ -133,6 +163,7 @@ def bind_facesets(
         notes.append(
             f"{faces.names[i]}: touches no element box; bound to the nearest, {skel.names[j]}"
         )
+    fit = _fit(facesets, skel, opt)
     table.snapshot("overlapping test", "eq. 4 on faceset and element boxes")
     report(
         f"binding: overlapping test (eq. 4), {faces.count} facesets x {skel.count} elements, "
@@ -158,14 +189,65 @@ def bind_facesets(
     pieces: list[Piece] = []
     splits: list[dict] = []
     n_rows = faces.count
+    whole = {i for i, d in enumerate(details) if d.get("rule") == "whole skin"}
+    paths: list[dict] = []
+    smooth: dict[int, SmoothBind] = {}
     for i in range(n_rows):
         elems = table.row_elements(i)
         nf = facesets[i].face_count
         if cases[i] != 3:
             pieces.append(Piece(i, int(elems[0]), np.arange(nf), int(cases[i])))
+            paths.append(
+                {"faceset": faces.names[i], "path": "pipeline", "why": CASE_NAMES[cases[i]]}
+            )
             continue
         centres = faces.face_centres[i]
-        if opt.mode == "paper":
+        heat = opt.rigid == "heat" or (
+            opt.rigid == "auto" and (i in whole or (opt.grouping is False and n_rows == 1))
+        )
+        if heat:
+            flag = 0
+            fs = facesets[i]
+            sb = smooth_bind(
+                fs.points,
+                fs.triangulated(),
+                skel.origins[elems],
+                skel.ends[elems],
+                _local_parents(skel.parents, elems),
+                [skel.names[j] for j in elems],
+                opt.exclude,
+                opt.include,
+                opt.detect,
+                strict=opt.strict,
+                where=f"binding {fs.name!r}",
+            )
+            smooth[i] = sb
+            sb.heat.indices[:] = elems[sb.heat.indices]  # to skeleton element indices
+            rigid = face_joints(
+                fs.face_vertex_counts, fs.face_vertex_indices, sb.heat.indices, sb.heat.weights
+            )
+            which = np.searchsorted(elems, rigid)  # elems are sorted (table row order)
+            excluded = sb.deforming.excluded()
+            why = "bone heat: each face to the argmax of its corners' summed smooth weights" + (
+                f"; {len(excluded)} non-deforming bone(s) left out" if excluded else ""
+            )
+            paths.append(
+                {
+                    "faceset": faces.names[i],
+                    "path": "bone heat",
+                    "why": "whole skin (one mesh around most of the skeleton)"
+                    if i in whole
+                    else "rigid path 'heat' requested",
+                    "nonDeforming": sb.deforming.reasons,
+                    "fit": {
+                        "linksInside": round(float(sb.fit.inside or 0), 4),
+                        "skinNearLink": round(sb.fit.near, 4),
+                    },
+                    "welded": sb.heat.welded,
+                    "fallbackPieces": sb.heat.fallback_pieces,
+                }
+            )
+        elif opt.mode == "paper":
             flag = choose_bind_flag(skel, elems)
             which = split_paper(centres, skel, elems, flag)
             why = f"bind_flag {flag}: polygon centres tested along {'X' if flag < 20 else 'Y'}"
@@ -175,6 +257,14 @@ def bind_facesets(
             flag = 0
             which = split_general(centres, skel, elems)
             why = "nearest link to each polygon centre, joint boundaries respected"
+        if not heat:
+            paths.append(
+                {
+                    "faceset": faces.names[i],
+                    "path": "pipeline",
+                    "why": f"a part spanning several elements ({opt.mode} split)",
+                }
+            )
         table.reset_row(i)
         made = []
         for k, j in enumerate(elems):
@@ -195,4 +285,22 @@ def bind_facesets(
         )
     table.snapshot("faceset split", f"{len(splits)} faceset(s) split ({opt.mode} mode)")
     report(f"binding: faceset split, {len(splits)} split, {len(pieces)} pieces")
-    return BindResult(list(facesets), skel, cal, table, cases, pieces, details, splits, notes)
+    result = BindResult(list(facesets), skel, cal, table, cases, pieces, details, splits, notes)
+    result.paths, result.smooth, result.fit = paths, smooth, fit
+    return result
+
+
+def _local_parents(parents: np.ndarray, elems: np.ndarray) -> np.ndarray:
+    """Parents of a subset of elements as indices into the subset (-1: not in it)."""
+    pos = {int(j): k for k, j in enumerate(elems)}
+    return np.array([pos.get(int(parents[j]), -1) for j in elems], dtype=np.int64)
+
+
+def _fit(facesets: list[FaceSet], skel: SkeletonArray, opt: BindOptions) -> dict:
+    """The fit check's "skin near a link" on all the geometry at once (see :mod:`.fit`); the
+    "links inside" half is checked per whole skin, where inside has a meaning (the links of a
+    multi-part model cross the gaps between its parts)."""
+    pts = np.concatenate([f.points for f in facesets])
+    score = fit_score(pts, None, skel.origins, skel.ends)
+    check_fit(score, opt.strict)
+    return {"skinNearLink": round(score.near, 4), "ok": score.ok}

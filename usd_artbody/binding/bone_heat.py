@@ -50,6 +50,10 @@ HEAT_SCALE = 3.0
 """c in H_jj = c / d_j² (Baran & Popović use 1; 3 measured best on CesiumMan and MakeHuman
 against artist weights, see docs/binding.md)."""
 
+TIE = 0.01
+"""A vertex whose second-nearest visible bone is within this (relative) of the nearest heats
+from both equally (Pinocchio's rule for equidistant bones: a ring of vertices at a joint)."""
+
 WELD_TOLERANCE = 1e-6
 """Points closer than this times the mesh's bounding-box diagonal are one vertex."""
 
@@ -180,9 +184,10 @@ def nearest_visible_bone(
     guard_start: np.ndarray | None = None,
     guard_end: np.ndarray | None = None,
     chunk: int = 8192,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Per point: its nearest visible bone (-1: none) and distance, and its nearest bone and
-    distance regardless of visibility (see the module docstring for the test). "Nearest" is
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per point: its nearest visible bone (-1: none) and distance, its nearest bone and
+    distance regardless of visibility (see the module docstring for the test), and a visible
+    bone tied with the nearest (score within :data:`TIE`; -1: none). "Nearest" is
     :func:`~usd_artbody.binding.nearest_bone.element_scores`' distance with joint boundaries
     respected (*guard_start*/*guard_end*: a point past a joint plane shared with the parent or
     a child is penalised), the returned distances plain distances."""
@@ -195,6 +200,7 @@ def nearest_visible_bone(
     vis_d = np.full(n, np.inf)
     near_j = np.zeros(n, dtype=np.int64)
     near_d = np.zeros(n)
+    tie_j = np.full(n, -1, dtype=np.int64)
     for s in range(0, n, chunk):
         p = points[s : s + chunk]
         closest, dist = segment_closest(p, origins, ends)
@@ -209,7 +215,12 @@ def nearest_visible_bone(
         ok = np.isfinite(sv[r, j])
         vis_j[s : s + chunk] = np.where(ok, j, -1)
         vis_d[s : s + chunk] = np.where(ok, dist[r, j], np.inf)
-    return vis_j, vis_d, near_j, near_d
+        if sv.shape[1] > 1:
+            two = np.argpartition(sv, 1, axis=1)[:, :2]
+            second = np.where(two[:, 0] == j, two[:, 1], two[:, 0])
+            tied = ok & (sv[r, second] <= (1.0 + TIE) * sv[r, j])
+            tie_j[s : s + chunk] = np.where(tied, second, -1)
+    return vis_j, vis_d, near_j, near_d, tie_j
 
 
 def _orient_outward(
@@ -308,7 +319,7 @@ def bone_heat(
     sources = np.zeros(n_joints, dtype=np.int64)
     if nv:
         comp, normals = sk.pieces, sk.normals
-        vis_j, vis_d, near_j, near_d = nearest_visible_bone(v, normals, o, e, gs, ge)
+        vis_j, vis_d, near_j, near_d, tie_j = nearest_visible_bone(v, normals, o, e, gs, ge)
         # Pieces from which no bone is visible: nearest bones are their sources.
         seen = np.bincount(comp, weights=(vis_j >= 0), minlength=comp.max() + 1)
         blind = seen[comp] == 0
@@ -322,14 +333,18 @@ def bone_heat(
         lap, mass = robust_laplacian.mesh_laplacian(v, t.astype(np.int64))
         mh = mass.diagonal() * h
         lu = splu((lap + diags(mh)).tocsc(), permc_spec="MMD_AT_PLUS_A")
+        tie_j = np.where(blind | ~has, -1, tie_j)
+        share = np.where(tie_j >= 0, 0.5, 1.0)
         count = np.bincount(src_j[has], minlength=len(bones))
         sources[bones] = count
-        solve = np.nonzero(count)[0]
+        solve = np.nonzero(count + np.bincount(tie_j[tie_j >= 0], minlength=len(bones)))[0]
         for s in range(0, len(solve), block):
             cols = solve[s : s + block]
             rhs = np.zeros((nv, len(cols)))
             sel = has & np.isin(src_j, cols)
-            rhs[sel, np.searchsorted(cols, src_j[sel])] = mh[sel]
+            rhs[sel, np.searchsorted(cols, src_j[sel])] = mh[sel] * share[sel]
+            sel = (tie_j >= 0) & np.isin(tie_j, cols)
+            rhs[sel, np.searchsorted(cols, tie_j[sel])] += 0.5 * mh[sel]
             x = np.clip(lu.solve(rhs), 0.0, None)
             cand_w = np.concatenate([out_w, x], axis=1)
             cand_j = np.concatenate([out_j, np.broadcast_to(cols, (nv, len(cols)))], axis=1)

@@ -38,39 +38,44 @@ class FitWarning(UserWarning):
 
 @dataclass(frozen=True)
 class FitScore:
-    inside: float  # share of link length inside the skin
+    inside: float | None  # share of link length inside the skin (None: not measured)
     near: float  # share of skin vertices near a link
 
     @property
     def ok(self) -> bool:
-        return self.inside >= MIN_INSIDE and self.near >= MIN_NEAR
+        return (self.inside is None or self.inside >= MIN_INSIDE) and self.near >= MIN_NEAR
 
     def __str__(self) -> str:
+        near = f"{100 * self.near:.0f}% of the skin near a link (want >= {100 * MIN_NEAR:.0f}%)"
+        if self.inside is None:
+            return near
         return (
             f"{100 * self.inside:.0f}% of the links inside the skin (want >= "
-            f"{100 * MIN_INSIDE:.0f}%), {100 * self.near:.0f}% of the skin near a link (want >= "
-            f"{100 * MIN_NEAR:.0f}%)"
+            f"{100 * MIN_INSIDE:.0f}%), {near}"
         )
 
 
 def fit_score(
-    points: np.ndarray, normals: np.ndarray, origins: np.ndarray, ends: np.ndarray
+    points: np.ndarray, normals: np.ndarray | None, origins: np.ndarray, ends: np.ndarray
 ) -> FitScore:
-    """The fit of links (origins -> ends) in a skin (welded points, outward normals)."""
+    """The fit of links (origins -> ends) in a skin (welded points and outward normals; without
+    normals only "skin near a link" is measured)."""
     from usd_artbody.binding.bone_heat import segment_closest_nearest
     from usd_artbody.binding.deforming import signed_depth
 
     if len(points) == 0 or len(origins) == 0:
         return FitScore(0.0, 0.0)
     size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
+    _, dist = segment_closest_nearest(points, origins, ends)
+    near = float(np.mean(dist <= NEAR * size))
+    if normals is None:
+        return FitScore(None, near)
     s = np.linspace(0.0, 1.0, 9)
     samples = origins[:, None, :] + s[None, :, None] * (ends - origins)[:, None, :]
     depth = signed_depth(samples.reshape(-1, 3), points, normals).reshape(len(origins), 9)
     length = np.linalg.norm(ends - origins, axis=1)
     w = np.where(length > 0, length, size * 1e-3)
     inside = float((w * (depth > 0).mean(axis=1)).sum() / w.sum())
-    _, dist = segment_closest_nearest(points, origins, ends)
-    near = float(np.mean(dist <= NEAR * size))
     return FitScore(inside, near)
 
 

@@ -36,17 +36,20 @@ def smooth_bind(
     influences: int = 4,
     strict: bool = False,
     where: str = "binding",
+    check: bool = True,
 ) -> SmoothBind:
     """Bone-heat weights of a skin for the bones that deform it.
 
     *exclude* / *include*: ``fnmatch`` patterns on joint names (see :mod:`.deforming`);
-    *strict*: a poor fit is an error instead of a warning (:func:`.fit.check_fit`).
+    *strict*: a poor fit is an error instead of a warning (:func:`.fit.check_fit`); *check*:
+    run the fit check (off when the caller checked the whole geometry).
     """
     o = np.asarray(origins, dtype=np.float64)
     e = np.asarray(ends, dtype=np.float64)
     skin = skin_mesh(points, triangles, o, e)
     fit = fit_score(skin.points, skin.normals, o, e)
-    check_fit(fit, strict, where)
+    if check:
+        check_fit(fit, strict, where)
     deform = deforming_bones(
         skin.points, skin.normals, o, e, np.asarray(parents), names, exclude, include, detect
     )
