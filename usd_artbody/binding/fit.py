@@ -7,7 +7,9 @@ Two measures, both 0..1 (1 is a perfect fit):
 - **links inside**: the share of the links' length inside the skin (9 samples per link, each
   inside when the nearest skin vertex's outward normal faces away from it), weighted by length;
 - **skin near a link**: the share of the skin's vertices within ``NEAR`` x the skin's size of
-  some link (a limb with no bone in it leaves its skin far from every link).
+  some link (a skeleton beside the mesh, or a limb with no bone in it, leaves skin far from
+  every link). A scale from the skin's median distance to its links was tried and dropped:
+  a rig with bones at the skin (MakeHuman's face) makes that median tiny.
 
 A fit below ``MIN_INSIDE`` / ``MIN_NEAR`` is a :class:`FitWarning` (``warnings.warn``, one line
 with the figures), or with ``strict`` an :class:`~usd_artbody.errors.ArtBodyError`.
@@ -22,8 +24,10 @@ import numpy as np
 
 from usd_artbody.errors import ArtBodyError
 
-MIN_INSIDE = 0.6
-"""Below this share of link length inside the skin, the skeleton does not fit."""
+MIN_INSIDE = 0.75
+"""Below this share of link length inside the skin, the skeleton does not fit (measured: 0.90
+MakeHuman, 0.93 CesiumMan, 1.0 RiggedSimple and SimpleSkin; CesiumMan's arms turned 30 degrees
+off its T-pose 0.64, its skeleton moved 0.3 m sideways 0.12)."""
 
 MIN_NEAR = 0.9
 """Below this share of skin vertices near a link, the skeleton does not fit."""
