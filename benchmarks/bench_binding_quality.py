@@ -158,6 +158,77 @@ def ours(model: dict) -> dict:
     return out
 
 
+# --- scale --------------------------------------------------------------------------------------
+def body_163() -> object:
+    """human20 plus 143 finger/toe/face joints in chains of four off the wrists, toes and head:
+    163 joints, as many as MakeHuman's rig."""
+    from usd_artbody.model.skeleton_spec import JointSpec, load_template
+
+    spec = load_template("human20")
+    pos = {j.name: np.array(j.position) for j in spec.joints}
+    tails = {j.name: np.array(j.tail) for j in spec.joints if j.tail is not None}
+    anchors = ["l_wrist", "r_wrist", "l_toe", "r_toe", "head"]
+    k = 0
+    while len(spec.joints) < 163:
+        a = anchors[k % len(anchors)]
+        base = tails.get(a, pos[a])
+        direction = base - pos[a]
+        direction = direction / max(np.linalg.norm(direction), 1e-9)
+        start = base + np.array([0.0, 0.01 * (k % 5 - 2), 0.01 * (k % 3)])
+        parent = a
+        for s in range(4):
+            if len(spec.joints) >= 163:
+                break
+            name = f"{a}_f{k}_{s}"
+            p = start + direction * 0.025 * s
+            spec.joints.append(
+                JointSpec(name, parent, tuple(p), "ball", tail=tuple(p + direction * 0.025))
+            )
+            parent = name
+        k += 1
+    return spec
+
+
+def scale(triangles: int) -> dict:
+    """The rigid bind of one generated skin (a capsule per link, one mesh) x 163 joints: time
+    (best of 2) and peak memory (tracemalloc, and the process's max RSS), per rigid path."""
+    from pxr import Usd
+
+    from usd_artbody.binding.bind import BindOptions, bind_facesets
+    from usd_artbody.binding.preprocessing import skeleton_array
+    from usd_artbody.kinematics.rig import Rig
+    from usd_artbody.model.faceset import FaceSet
+    from usd_artbody.model.skeleton_spec import build_body
+    from usd_artbody.templates.sample_data import tube_mesh
+
+    stage = Usd.Stage.CreateInMemory()
+    rig = Rig.from_body(build_body(stage, body_163()))
+    skel = skeleton_array(rig)
+    parts = tube_mesh(skel.origins, skel.ends, [list(range(rig.count))], triangles)
+    (fs,) = parts
+    fs = FaceSet("skin", fs.points, fs.face_vertex_counts, fs.face_vertex_indices)
+    out = {"joints": rig.count, "triangles": fs.triangle_count(), "points": len(fs.points)}
+    for rigid in ("heat", "pipeline"):
+        opts = BindOptions(calibration="none", rigid=rigid)
+        best = np.inf
+        for _ in range(2):
+            t = time.perf_counter()
+            result = bind_facesets([fs], skel, opts)
+            best = min(best, time.perf_counter() - t)
+        tracemalloc.start()
+        bind_facesets([fs], skel, opts)
+        peak = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.stop()
+        out[rigid] = {
+            "seconds": round(best, 2),
+            "peakMiB": round(peak, 1),
+            "maxRssMiB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+            "pieces": len(result.pieces),
+            "path": result.paths[0]["path"],
+        }
+    return out
+
+
 # --- Blender ----------------------------------------------------------------------------------
 def blender(model: dict, merge: bool) -> dict | None:
     """Blender's automatic weights in a subprocess; None when bpy is missing."""
@@ -281,10 +352,24 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="CesiumMan only")
     ap.add_argument("--no-blender", action="store_true", help="our side only")
     ap.add_argument("--json", help="write the figures to this file")
+    ap.add_argument(
+        "--scale",
+        type=int,
+        metavar="TRIANGLES",
+        help="instead: the rigid bind of a generated TRIANGLES-triangle skin x 163 joints",
+    )
     ap.add_argument("--blender-worker", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.blender_worker:
         return _blender_worker(a.blender_worker)
+    if a.scale:
+        got = scale(a.scale)
+        print(json.dumps(got))
+        print(
+            f"RESULT binding_scale heat={got['heat']['seconds']} "
+            f"pipeline={got['pipeline']['seconds']}"
+        )
+        return 0
     rows = {}
     for name in ("CesiumMan",) if a.quick else MODELS:
         model = load_model(name)

@@ -143,6 +143,15 @@ def weld(points: np.ndarray, tolerance: float = WELD_TOLERANCE) -> tuple[np.ndar
     return rep, p[np.sort(first)]
 
 
+PAIRS_PER_CHUNK = 262_144
+"""Point x bone pairs handled at once: memory stays ~ 25 MiB per (points, bones, 3) array,
+whatever the number of faces and joints."""
+
+
+def _chunk(bones: int) -> int:
+    return max(64, PAIRS_PER_CHUNK // max(bones, 1))
+
+
 def segment_closest(
     points: np.ndarray, origins: np.ndarray, ends: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -183,7 +192,7 @@ def nearest_visible_bone(
     ends: np.ndarray,
     guard_start: np.ndarray | None = None,
     guard_end: np.ndarray | None = None,
-    chunk: int = 8192,
+    chunk: int | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per point: its nearest visible bone (-1: none) and distance, its nearest bone and
     distance regardless of visibility (see the module docstring for the test), and a visible
@@ -196,6 +205,7 @@ def nearest_visible_bone(
     gs = np.zeros(len(origins), bool) if guard_start is None else guard_start
     ge = np.zeros(len(origins), bool) if guard_end is None else guard_end
     n = len(points)
+    chunk = chunk or _chunk(len(origins))
     vis_j = np.full(n, -1, dtype=np.int64)
     vis_d = np.full(n, np.inf)
     near_j = np.zeros(n, dtype=np.int64)
@@ -249,11 +259,12 @@ def outward_normals(
 
 
 def segment_closest_nearest(
-    points: np.ndarray, origins: np.ndarray, ends: np.ndarray, chunk: int = 8192
+    points: np.ndarray, origins: np.ndarray, ends: np.ndarray, chunk: int | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each point's closest point on its nearest segment, and the distance, in chunks."""
     closest = np.zeros_like(points)
     dist = np.zeros(len(points))
+    chunk = chunk or _chunk(len(origins))
     for s in range(0, len(points), chunk):
         c, d = segment_closest(points[s : s + chunk], origins, ends)
         j = np.argmin(d, axis=1)

@@ -36,6 +36,10 @@ NEAR = 0.25
 """Near a link: within this x the skin's bounding-box diagonal."""
 
 
+SAMPLE = 20_000
+"""At most about this many skin vertices are measured for "skin near a link"."""
+
+
 class FitWarning(UserWarning):
     """The skeleton does not fit the skin it is bound to."""
 
@@ -70,7 +74,8 @@ def fit_score(
     if len(points) == 0 or len(origins) == 0:
         return FitScore(0.0, 0.0)
     size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
-    _, dist = segment_closest_nearest(points, origins, ends)
+    stride = max(1, len(points) // SAMPLE)  # a figure, not a per-vertex answer: sample
+    _, dist = segment_closest_nearest(points[::stride], origins, ends)
     near = float(np.mean(dist <= NEAR * size))
     if normals is None:
         return FitScore(None, near)

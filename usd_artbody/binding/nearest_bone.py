@@ -62,6 +62,10 @@ def element_scores(
     return score
 
 
+PAIRS_PER_BLOCK = 1_048_576
+"""Point x candidate pairs scored at once by :func:`nearest_element` (~25 MiB per array)."""
+
+
 def guards(parents_all: np.ndarray, elements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Joint-boundary guards for a set of competing elements (indices into the skeleton)."""
     chosen = set(int(e) for e in elements)
@@ -115,6 +119,9 @@ def nearest_element(
     valid = np.take_along_axis(keep, order, axis=1)
     cand = np.where(valid, order, order[:, :1])
     out = np.empty(m, dtype=np.int64)
+    # Points per block so that (points x candidates) stays bounded: memory does not grow with
+    # faces x joints.
+    chunk = max(256, min(chunk, PAIRS_PER_BLOCK // max(kmax, 1)))
     for s in range(0, m, chunk):
         e = min(m, s + chunk)
         c = cand[inverse[s:e]]  # (n, kmax)

@@ -1,10 +1,11 @@
 """Skin deformation (the paper's future work): smooth weights from the bound skeleton and
 linear blend skinning, vectorised over points and frames.
 
-- :func:`smooth_weights` — up to four influences per point, normalised: each point's nearest
-  links (distance to the segment, as binding measures it) weighted by an inverse-distance
-  falloff; a point much nearer one link than any other stays rigid on it, points near a joint
-  blend the links meeting there.
+- :func:`smooth_weights` — up to four influences per point, normalised. Given the skin's
+  triangles, by **bone heat** (:mod:`usd_artbody.binding.bone_heat`, Baran & Popović 2007:
+  heat diffused over the surface from each vertex's nearest visible bone); without them (a
+  point cloud), by ``method="distance"``: each point's nearest links weighted by an
+  inverse-distance falloff.
 - :func:`lbs` — ``p' = sum_k w_k (M_{j_k} p)`` with ``M_j = W_j(t) B_j^-1`` (world joint
   matrix at t times the inverse bind matrix), for one frame or many; it calls Pixar's
   ``UsdSkel.SkinPointsLBS`` (faster here than numpy can be); :func:`lbs_numpy` is the numpy
@@ -16,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from usd_artbody.binding.nearest_bone import element_scores
+from usd_artbody.errors import ArtBodyError
 
 
 def skinning_matrices(world: np.ndarray, bind: np.ndarray) -> np.ndarray:
@@ -120,6 +122,9 @@ def lbs(
     return out[0] if single else out
 
 
+SMOOTH_METHODS = ("heat", "distance")
+
+
 def smooth_weights(
     points: np.ndarray,
     origins: np.ndarray,
@@ -127,13 +132,30 @@ def smooth_weights(
     influences: int = 4,
     falloff: float = 4.0,
     chunk: int = 65_536,
+    triangles: np.ndarray | None = None,
+    parents: np.ndarray | None = None,
+    method: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Up to *influences* (joint index, weight) per point from distances to the links.
+    """Up to *influences* (joint index, weight) per point.
 
-    Weights are ``d^-falloff`` over each point's nearest links, normalised; links more than
-    twice as far as the nearest one are dropped, so flesh in the middle of a bone stays rigid.
+    ``method="heat"`` (the default when *triangles* are given): bone heat over the triangle
+    mesh (every bone given deforms; pick the deforming ones with
+    :func:`usd_artbody.binding.smooth.smooth_bind`); *parents* bound each bone's heat source at
+    its joint planes. ``method="distance"`` (the default without triangles): ``d^-falloff``
+    over each point's nearest links, normalised; links more than twice as far as the nearest
+    one are dropped, so flesh in the middle of a bone stays rigid.
     Returns ``(indices (N, k) int32, weights (N, k) float32)``.
     """
+    method = method or ("heat" if triangles is not None else "distance")
+    if method not in SMOOTH_METHODS:
+        raise ArtBodyError(f"unknown smooth-weights method {method!r} (heat or distance)")
+    if method == "heat":
+        if triangles is None:
+            raise ArtBodyError("smooth weights by bone heat need the skin's triangles")
+        from usd_artbody.binding.bone_heat import bone_heat
+
+        hw = bone_heat(points, triangles, origins, ends, influences=influences, parents=parents)
+        return hw.indices, hw.weights
     n = len(origins)
     k = min(influences, n)
     guard = np.zeros(n, dtype=bool)
