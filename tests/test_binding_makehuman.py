@@ -107,3 +107,17 @@ def test_exclude_and_include_patterns(makehuman) -> None:
     heat = result.smooth[0].heat
     used = set(np.array(names)[np.unique(heat.indices[heat.weights > 0])])
     assert "jaw" in used and not {"breast_L", "breast_R"} & used
+
+
+def test_report_says_which_path_and_why(bound) -> None:
+    from usd_artbody.binding.report import dumps, report_text
+
+    options = BindOptions(calibration="none")
+    rep = json.loads(dumps(bound, options))
+    (path,) = rep["paths"]
+    assert path["path"] == "bone heat" and path["why"].startswith("whole skin")
+    assert path["nonDeforming"]["eye_L"].startswith("helper rig inside head's volume")
+    assert rep["fit"]["ok"] is True
+    text = report_text(bound, options)
+    assert "Path body: bone heat (whole skin" in text
+    assert "  not deforming: tongue00: " in text

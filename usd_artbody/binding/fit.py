@@ -36,7 +36,7 @@ NEAR = 0.25
 """Near a link: within this x the skin's bounding-box diagonal."""
 
 
-SAMPLE = 20_000
+SAMPLE = 8_000
 """At most about this many skin vertices are measured for "skin near a link"."""
 
 

@@ -21,7 +21,14 @@ def report_json(result: BindResult, options: BindOptions) -> dict:
             "thickness": options.thickness,
             "minThickness": options.min_thickness,
             "grouping": options.grouping,
+            "rigid": options.rigid,
+            "exclude": list(options.exclude),
+            "include": list(options.include),
+            "detect": options.detect,
+            "strict": options.strict,
         },
+        "fit": result.fit,
+        "paths": result.paths,
         "calibration": result.calibration.to_json(),
         "facesets": [
             {
@@ -81,6 +88,10 @@ def report_text(result: BindResult, options: BindOptions) -> str:
         "Connection test: "
         + ", ".join(f"case {k + 1} {name}: {n}" for k, (name, n) in enumerate(counts.items()))
     )
+    for p in result.paths:
+        lines.append(f"Path {p['faceset']}: {p['path']} ({p['why']})")
+        for bone, why in p.get("nonDeforming", {}).items():
+            lines.append(f"  not deforming: {bone}: {why}")
     for s in result.splits:
         made = ", ".join(f"{p['element']} ({p['faces']} faces)" for p in s["pieces"])
         lines.append(f"Split {s['faceset']}: {s['why']} -> {made}")
