@@ -191,7 +191,9 @@ def body_163() -> object:
 
 def scale(triangles: int) -> dict:
     """The rigid bind of one generated skin (a capsule per link, one mesh) x 163 joints: time
-    (best of 2) and peak memory (tracemalloc, and the process's max RSS), per rigid path."""
+        (best of 2) and peak memory (tracemalloc, and the process's max RSS), per rigid path. The
+    generated chains of small bones at the limbs' ends are found to be helper rigs (their heads
+    on the skin): ``heatAllBones`` turns detection off so every one of the 163 bones is solved."""
     from pxr import Usd
 
     from usd_artbody.binding.bind import BindOptions, bind_facesets
@@ -208,8 +210,12 @@ def scale(triangles: int) -> dict:
     (fs,) = parts
     fs = FaceSet("skin", fs.points, fs.face_vertex_counts, fs.face_vertex_indices)
     out = {"joints": rig.count, "triangles": fs.triangle_count(), "points": len(fs.points)}
-    for rigid in ("heat", "pipeline"):
-        opts = BindOptions(calibration="none", rigid=rigid)
+    for label, rigid, detect in (
+        ("heat", "heat", True),
+        ("heatAllBones", "heat", False),  # every bone a heat source: 163 solves
+        ("pipeline", "pipeline", True),
+    ):
+        opts = BindOptions(calibration="none", rigid=rigid, detect=detect)
         best = np.inf
         for _ in range(2):
             t = time.perf_counter()
@@ -219,7 +225,7 @@ def scale(triangles: int) -> dict:
         bind_facesets([fs], skel, opts)
         peak = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
-        out[rigid] = {
+        out[label] = {
             "seconds": round(best, 2),
             "peakMiB": round(peak, 1),
             "maxRssMiB": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),

@@ -35,6 +35,7 @@ from usd_artbody.binding.segmentation import (
     calibrated,
     element_boxes,
 )
+from usd_artbody.binding.skinning import SMOOTH_METHODS
 from usd_artbody.binding.smooth import SmoothBind, smooth_bind
 from usd_artbody.binding.split import SPLIT_MODES, choose_bind_flag, split_general, split_paper
 from usd_artbody.errors import ArtBodyError
@@ -53,7 +54,8 @@ class BindOptions:
     pipeline for parts), ``"heat"`` or ``"pipeline"``; exclude / include: ``fnmatch``
     patterns of joints that do not / do deform (:mod:`.deforming`); detect: detect
     non-deforming bones; strict: a skeleton that does not fit the skin is an error, not a
-    warning (:mod:`.fit`).
+    warning (:mod:`.fit`); smooth_method: the field of the bone-heat path, ``"heat"`` (bone
+    heat) or ``"distance"`` (inverse distance to the deforming links, the old method).
     """
 
     mode: str = "general"
@@ -66,12 +68,17 @@ class BindOptions:
     include: tuple[str, ...] = ()
     detect: bool = True
     strict: bool = False
+    smooth_method: str = "heat"
 
     def check(self) -> None:
         if self.mode not in SPLIT_MODES:
             raise ArtBodyError(f"unknown binding mode {self.mode!r} (general or paper)")
         if self.calibration not in CALIBRATION_MODES:
             raise ArtBodyError(f"unknown calibration {self.calibration!r}")
+        if self.smooth_method not in SMOOTH_METHODS:
+            raise ArtBodyError(
+                f"unknown smooth-weights method {self.smooth_method!r} (heat or distance)"
+            )
         if self.rigid not in RIGID_PATHS:
             raise ArtBodyError(f"unknown rigid path {self.rigid!r} (auto, heat or pipeline)")
 
@@ -220,6 +227,7 @@ def bind_facesets(
                 opt.detect,
                 strict=opt.strict,
                 where=f"binding {fs.name!r}",
+                method=opt.smooth_method,
             )
             smooth[i] = sb
             sb.heat.indices[:] = elems[sb.heat.indices]  # to skeleton element indices
@@ -234,7 +242,7 @@ def bind_facesets(
             paths.append(
                 {
                     "faceset": faces.names[i],
-                    "path": "bone heat",
+                    "path": "bone heat" if opt.smooth_method == "heat" else "inverse distance",
                     "why": "whole skin (one mesh around most of the skeleton)"
                     if i in whole
                     else "rigid path 'heat' requested",

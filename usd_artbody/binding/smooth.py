@@ -37,12 +37,15 @@ def smooth_bind(
     strict: bool = False,
     where: str = "binding",
     check: bool = True,
+    method: str = "heat",
 ) -> SmoothBind:
     """Bone-heat weights of a skin for the bones that deform it.
 
     *exclude* / *include*: ``fnmatch`` patterns on joint names (see :mod:`.deforming`);
     *strict*: a poor fit is an error instead of a warning (:func:`.fit.check_fit`); *check*:
-    run the fit check (off when the caller checked the whole geometry).
+    run the fit check (off when the caller checked the whole geometry); *method*: ``"heat"``,
+    or ``"distance"`` for :func:`.skinning.smooth_weights`' inverse-distance weights over the
+    same deforming bones.
     """
     o = np.asarray(origins, dtype=np.float64)
     e = np.asarray(ends, dtype=np.float64)
@@ -53,7 +56,16 @@ def smooth_bind(
     deform = deforming_bones(
         skin.points, skin.normals, o, e, np.asarray(parents), names, exclude, include, detect
     )
-    heat = bone_heat(
-        points, triangles, o, e, deform.mask, influences, skin=skin, parents=np.asarray(parents)
-    )
+    if method == "distance":
+        from usd_artbody.binding.skinning import smooth_weights
+
+        bones = np.nonzero(deform.mask)[0]
+        idx, w = smooth_weights(points, o[bones], e[bones], influences, method="distance")
+        heat = HeatWeights(
+            bones[idx].astype(np.int32), w, 0, 0, 0, np.zeros(len(names), dtype=np.int64)
+        )
+    else:
+        heat = bone_heat(
+            points, triangles, o, e, deform.mask, influences, skin=skin, parents=np.asarray(parents)
+        )
     return SmoothBind(heat, deform, fit, skin)
