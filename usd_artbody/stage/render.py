@@ -47,7 +47,7 @@ class _Geom:
     points: np.ndarray  # world (N, 3)
     counts: np.ndarray
     indices: np.ndarray
-    color: tuple[float, float, float]
+    color: tuple[float, float, float] | np.ndarray  # one colour, or (faces, 3)
     path: str = ""  # the prim drawn
 
 
@@ -60,14 +60,17 @@ def _joint_of(prim: Usd.Prim) -> Usd.Prim | None:
     return None
 
 
-def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
+def gather(
+    stage: Usd.Stage, time: float | None, color_by: str, joint: str | None = None
+) -> list[_Geom]:
     """Every visible Mesh and implicit Cube/Sphere/Cylinder/Cone prim (tessellated) in world
-    space, with the colour asked for."""
+    space, with the colour asked for; smooth skins posed at *time* by their weights
+    (``color_by="weights"``: *joint*'s weights as a heat map)."""
     tc = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
     cache = UsdGeom.XformCache(tc)
     out = []
     for prim in stage.Traverse():
-        if not prim.IsA(UsdGeom.Gprim):
+        if not prim.IsA(UsdGeom.Gprim) or _smooth_skin(prim):
             continue
         if UsdGeom.Imageable(prim).ComputeVisibility(tc) == UsdGeom.Tokens.invisible:
             continue
@@ -103,6 +106,28 @@ def gather(stage: Usd.Stage, time: float | None, color_by: str) -> list[_Geom]:
             dc = UsdGeom.Gprim(prim).GetDisplayColorAttr().Get(tc)
             color = tuple(float(c) for c in dc[0]) if dc else (0.7, 0.7, 0.7)
         out.append(_Geom(world, counts, idx, color, str(prim.GetPath())))
+    return out + _posed_skins(stage, time, color_by, joint)
+
+
+def _smooth_skin(prim: Usd.Prim) -> bool:
+    """A mesh of a body's smooth skin (drawn posed by :func:`_posed_skins`)."""
+    parent = prim.GetParent()
+    return parent.GetName() == S.SMOOTH_SKIN and bool(parent.GetAttribute(S.SKIN_BIND_TRANSFORMS))
+
+
+def _posed_skins(stage: Usd.Stage, time: float | None, color_by: str, joint: str | None):
+    """Smooth skins deformed by their weights at *time*, coloured per face."""
+    from usd_artbody.binding.smooth_skin import heat_colors, posed_smooth_skins
+
+    out = []
+    for s in posed_smooth_skins(stage, time):
+        if color_by == "weights":
+            color = heat_colors(s.face_values(s.joint_weight(joint or "")))
+        elif color_by == "joint":
+            color = np.array([palette(int(i) * 7 + 3) for i in s.joint_ids])[s.dominant_joints()]
+        else:
+            color = (0.7, 0.7, 0.7)
+        out.append(_Geom(s.points, s.counts, s.indices, color, s.path))
     return out
 
 
@@ -141,7 +166,14 @@ def _basis(view: str, up_axis: str) -> np.ndarray:
 
 
 def draw(
-    stage: Usd.Stage, ax, time: float | None, view: str, color_by: str, skeleton: bool, limits=None
+    stage: Usd.Stage,
+    ax,
+    time: float | None,
+    view: str,
+    color_by: str,
+    skeleton: bool,
+    limits=None,
+    joint: str | None = None,
 ):
     """Draw the stage at *time* on a matplotlib axes; returns the 2D limits used."""
     from matplotlib.collections import LineCollection, PolyCollection
@@ -151,7 +183,7 @@ def draw(
     polys, colors, depth = [], [], []
     light = np.array([0.3, 0.5, 1.0])
     light /= np.linalg.norm(light)
-    for g in gather(stage, time, color_by):
+    for g in gather(stage, time, color_by, joint):
         p = g.points @ basis.T
         starts = np.concatenate(([0], np.cumsum(g.counts)[:-1]))
         # Face normals from the first three corners (screen space, towards the camera +z).
@@ -165,7 +197,8 @@ def draw(
         corner = p[g.indices]
         splits = np.split(corner[:, :2], np.cumsum(g.counts)[:-1])
         polys.extend(splits)
-        colors.append(np.clip(np.array(g.color)[None] * shade[:, None], 0, 1))
+        base = np.array(g.color, dtype=np.float64).reshape(-1, 3)  # one colour or one per face
+        colors.append(np.clip(base * shade[:, None], 0, 1))
         depth.append(np.add.reduceat(corner[:, 2], starts) / g.counts)
     if polys:
         d = np.concatenate(depth)
@@ -208,8 +241,12 @@ def render(
     skeleton: bool = True,
     size: int = 640,
     title: str | None = None,
+    joint: str | None = None,
 ) -> Path:
-    """Render *stage* to a PNG (one time) or an animated GIF (``frames=(a, b)``)."""
+    """Render *stage* to a PNG (one time) or an animated GIF (``frames=(a, b)``).
+
+    Smooth skins are drawn deformed by their weights at the time; ``color_by="weights"``
+    paints *joint*'s weights on them as a heat map (blue 0 .. red 1)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -217,8 +254,10 @@ def render(
 
     if view not in VIEWS:
         raise ArtBodyError(f"unknown view {view!r} (one of {', '.join(VIEWS)})")
-    if color_by not in ("joint", "faceset", "display"):
-        raise ArtBodyError(f"unknown --color-by {color_by!r} (joint, faceset or display)")
+    if color_by not in ("joint", "faceset", "display", "weights"):
+        raise ArtBodyError(f"unknown --color-by {color_by!r} (joint, faceset, display or weights)")
+    if color_by == "weights" and not joint:
+        raise ArtBodyError("--color weights needs --joint JOINT (whose weights to paint)")
     out = Path(out)
     ext = out.suffix.lower()
     if ext not in (".png", ".gif"):
@@ -230,7 +269,7 @@ def render(
         fig.suptitle(title, fontsize=10)
     try:
         if ext == ".png" or frames is None:
-            draw(stage, ax, time, view, color_by, skeleton)
+            draw(stage, ax, time, view, color_by, skeleton, joint=joint)
             with atomic_output(out) as tmp:
                 fig.savefig(tmp, format="png", dpi=dpi)
             return out
@@ -239,11 +278,11 @@ def render(
         a, b = frames
         if b < a:
             raise ArtBodyError(f"bad frame range {a}:{b}")
-        limits = draw(stage, ax, float(a), view, color_by, skeleton)
+        limits = draw(stage, ax, float(a), view, color_by, skeleton, joint=joint)
 
         def update(f):
             ax.clear()
-            draw(stage, ax, float(f), view, color_by, skeleton, limits)
+            draw(stage, ax, float(f), view, color_by, skeleton, limits, joint)
 
         anim = FuncAnimation(fig, update, frames=range(a, b + 1))
         fps = stage.GetFramesPerSecond() or 24
