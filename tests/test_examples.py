@@ -65,7 +65,7 @@ def test_robotcop_example(tmp_path: Path, capsys) -> None:
 def test_cesiumman_example(tmp_path: Path, capsys) -> None:
     _run(REPO / "examples" / "cesiumman" / "rebind.py", str(tmp_path))
     out = capsys.readouterr().out
-    assert "4672 faces: face accuracy 92.0%" in out
+    assert "4672 faces: face accuracy 92.2%" in out
     assert validate(Usd.Stage.Open(str(tmp_path / "cesiumman.usda"))) == []
 
 
