@@ -110,9 +110,18 @@ def _submesh(fs: FaceSet, faces: np.ndarray):
 
 
 def write_binding(
-    stage: Usd.Stage, body: Body, result: BindResult, keep_primitives: bool = False
+    stage: Usd.Stage,
+    body: Body,
+    result: BindResult,
+    keep_primitives: bool = False,
+    smooth_skin: bool = False,
 ) -> list[Sdf.Path]:
-    """Author the pieces under their joints (after placing the calibrated skeleton)."""
+    """Author the pieces under their joints (after placing the calibrated skeleton).
+
+    ``smooth_skin``: the facesets bound by bone heat (``result.smooth``) are written whole
+    under ``/<Body>/SmoothSkin`` with their weights (the form a UsdSkel import makes, which
+    ``render`` poses and ``export-skel`` exports) instead of as rigid pieces.
+    """
     rig = Rig.from_body(body)
     if rig.names != result.skeleton.names:
         raise RuntimeError("binding result and body disagree on joints")
@@ -123,6 +132,8 @@ def write_binding(
     taken: dict[int, list[str]] = {}
     paths = []
     for piece in result.pieces:
+        if smooth_skin and piece.faceset in result.smooth:
+            continue
         fs = result.facesets[piece.faceset]
         j = piece.element
         joint_path = Sdf.Path(rig.paths[j])
@@ -173,4 +184,43 @@ def write_binding(
         paths.append(path)
     UsdGeom.Imageable(body.prim)  # the body is a component model; its pieces are gprims
     report(f"wrote {len(paths)} pieces under the joints")
+    if smooth_skin and result.smooth:
+        paths += _write_smooth_skins(stage, body, rig, result)
+    return paths
+
+
+def _write_smooth_skins(
+    stage: Usd.Stage, body: Body, rig: Rig, result: BindResult
+) -> list[Sdf.Path]:
+    """The bone-heat facesets as smooth skins: points in body space at rest, bind matrices
+    the joints' rest frames."""
+    from usd_artbody.errors import ArtBodyError
+    from usd_artbody.stage.usdskel import ImportedSkel, SkinnedMesh, write_smooth_skin
+
+    rest = rig.fk(rig.rest_dofs(), space="body")
+    scope = body.prim.GetChild(S.SMOOTH_SKIN)
+    stored = scope.GetAttribute(S.SKIN_BIND_TRANSFORMS).Get() if scope else None
+    if stored is not None and (
+        len(stored) != rig.count or not np.allclose([np.array(m).T for m in stored], rest)
+    ):
+        raise ArtBodyError(
+            f"{body.path}/{S.SMOOTH_SKIN} holds smooth skins bound in another pose; bind "
+            "without smooth skins, or remove them first"
+        )
+    inv = np.linalg.inv(body.root_transform())
+    meshes = []
+    for i, sb in sorted(result.smooth.items()):
+        fs = result.facesets[i]
+        meshes.append(
+            SkinnedMesh(
+                fs.name,
+                fs.points @ inv[:3, :3].T + inv[:3, 3],
+                fs.face_vertex_counts,
+                fs.face_vertex_indices,
+                sb.heat.indices,
+                sb.heat.weights,
+            )
+        )
+    paths = write_smooth_skin(stage, ImportedSkel(body, rest, meshes, []))
+    report(f"wrote {len(paths)} smooth skin(s) with their bone-heat weights")
     return paths
