@@ -158,7 +158,7 @@ def bind_facesets(
             "place the skeleton over the geometry"
         )
     empty = np.nonzero(table.table.sum(axis=1) == 0)[0]
-    for i in empty:  # a faceset touching no element box: its nearest link
+    for i in empty.tolist():  # a faceset touching no element box: its nearest link
         _, dist = _segment_terms(
             faces.centres[i][None, None],
             skel.origins[None],

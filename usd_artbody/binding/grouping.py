@@ -159,9 +159,9 @@ def grouping_test(
         best = fits[rows, j].max()
         if best <= 0:
             continue
-        for i in rows:
-            if fits[i, j] < share * best and out[i].sum() > 1:
-                out[i, j] = 0
+        for r in rows:
+            if fits[r, j] < share * best and out[r].sum() > 1:
+                out[r, j] = 0
                 details[i].setdefault("gaveUp", []).append(int(j))
                 details[i]["kept"] = np.nonzero(out[i])[0].tolist()
     return out, details

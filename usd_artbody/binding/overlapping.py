@@ -13,4 +13,4 @@ def overlapping_test(
 ) -> np.ndarray:
     """(F, S) uint8 table of box overlaps between faceset boxes and element boxes."""
     apart = (f_max[:, None, :] < s_min[None, :, :]) | (f_min[:, None, :] > s_max[None, :, :])
-    return (~apart.any(axis=2)).astype(np.uint8)
+    return np.asarray(~apart.any(axis=2), dtype=np.uint8)

@@ -71,15 +71,15 @@ def calibrate(
     s_ext, g_ext = s_hi - s_lo, g_hi - g_lo
     if s_ext.max() <= 0:
         raise ModelError("binding: the skeleton has no extent (all joints at one point)")
-    flat = s_ext < flat * s_ext.max()
-    ratio = g_ext / np.where(flat, 1.0, s_ext)
-    mean = float(ratio[~flat].mean())
-    scale = np.where(flat, mean, ratio)
+    is_flat = s_ext < flat * s_ext.max()
+    ratio = g_ext / np.where(is_flat, 1.0, s_ext)
+    mean = float(ratio[~is_flat].mean())
+    scale = np.where(is_flat, mean, ratio)
     if mode == "uniform":
         scale = np.full(3, mean)
     # Flat axes (and every axis in uniform mode) align centroids.
     skel_min = s_lo.copy()
-    centre_axes = flat | (mode == "uniform")
+    centre_axes = is_flat | (mode == "uniform")
     s_c = skel.points.mean(axis=0)
     w = np.concatenate(faces.face_areas)
     g_c = (np.concatenate(faces.face_centres) * w[:, None]).sum(axis=0) / max(w.sum(), 1e-300)

@@ -99,13 +99,13 @@ def _submesh(fs: FaceSet, faces: np.ndarray):
     remap[order] = np.arange(len(order))
     normals = None
     if fs.normals is not None:
-        interp = fs.normals_interpolation
+        n = fs.normals
         normals = {
-            "vertex": lambda: fs.normals[order],
-            "faceVarying": lambda: fs.normals[corner],
-            "uniform": lambda: fs.normals[faces],
-            "constant": lambda: fs.normals,
-        }[interp]()
+            "vertex": lambda: n[order],
+            "faceVarying": lambda: n[corner],
+            "uniform": lambda: n[faces],
+            "constant": lambda: n,
+        }[fs.normals_interpolation or "vertex"]()
     return fs.points[order], sel_counts, remap[idx], normals
 
 

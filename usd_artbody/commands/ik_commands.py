@@ -67,7 +67,7 @@ def ik(ctx, effector, target, root, point, method, time, key, closest=False) -> 
         Effector(
             i,
             np.asarray(target, dtype=np.float64),
-            point="end" if point == "end" else (0.0, 0.0, 0.0),
+            point="end" if point == "end" else np.zeros(3),
         ),
         root=None if root_joint is None else rig.paths.index(str(root_joint.path)),
         method=method,

@@ -91,6 +91,22 @@ _SNAPSHOT_FILE = re.compile(r"^(before|after)-\d{1,9}\.usda$")
 _OPEN_DIR = os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW | os.O_CLOEXEC
 
 
+def _remove_tree_at(parent_fd: int, name: str) -> None:
+    """Remove the folder *name* of the open folder *parent_fd*, descending by file descriptors
+    with no link followed (``shutil.rmtree(dir_fd=...)`` is Python 3.11+; this is 3.10 too)."""
+    fd = os.open(name, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW, dir_fd=parent_fd)
+    try:
+        with os.scandir(fd) as entries:
+            for entry in list(entries):
+                if entry.is_dir(follow_symlinks=False):
+                    _remove_tree_at(fd, entry.name)
+                else:
+                    os.unlink(entry.name, dir_fd=fd)
+    finally:
+        os.close(fd)
+    os.rmdir(name, dir_fd=parent_fd)
+
+
 class StaleJournal(CommandError):
     """A stage's journal no longer describes the stage file (or cannot be read)."""
 
@@ -253,7 +269,7 @@ class _Folder:
         if st is None:
             return
         if stat.S_ISDIR(st.st_mode):
-            shutil.rmtree(name, dir_fd=self.fd)  # fd-based: never leaves the folder
+            _remove_tree_at(self.fd, name)  # fd-based: never leaves the folder
         else:
             os.unlink(name, dir_fd=self.fd)
 
@@ -495,9 +511,9 @@ class JournalStore:
     def load(self, journal: Journal) -> None:
         """Fill *journal*'s undo and redo stacks from disk (raises :class:`StaleJournal`)."""
         index = self.read_index()
-        stacks = []
+        stacks: list[list[Entry]] = []
         for metas in (index["undo"], index["redo"]):
-            entries = []
+            entries: list[Entry] = []
             for m in metas:
                 try:
                     entry = StoredEntry(self.folder, m["dir"], m)
@@ -645,7 +661,7 @@ class EditSession:
                     self.store.check()
                     self.store.recover()
                     present = self.store.exists()
-            if present:
+            if present and self.store is not None:
                 try:
                     self.store.load(self.editor.journal)
                 except StaleJournal as exc:

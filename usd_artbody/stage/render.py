@@ -104,7 +104,7 @@ def gather(
             color = palette(src.Get() if src and src.Get() else prim.GetName())
         else:
             dc = UsdGeom.Gprim(prim).GetDisplayColorAttr().Get(tc)
-            color = tuple(float(c) for c in dc[0]) if dc else (0.7, 0.7, 0.7)
+            color = (float(dc[0][0]), float(dc[0][1]), float(dc[0][2])) if dc else (0.7, 0.7, 0.7)
         out.append(_Geom(world, counts, idx, color, str(prim.GetPath())))
     return out + _posed_skins(stage, time, color_by, joint)
 
@@ -126,7 +126,7 @@ def _posed_skins(stage: Usd.Stage, time: float | None, color_by: str, joint: str
         elif color_by == "joint":
             color = np.array([palette(int(i) * 7 + 3) for i in s.joint_ids])[s.dominant_joints()]
         else:
-            color = (0.7, 0.7, 0.7)
+            color = np.array([0.7, 0.7, 0.7])
         out.append(_Geom(s.points, s.counts, s.indices, color, s.path))
     return out
 
@@ -213,7 +213,7 @@ def draw(
         lines = _skeleton_lines(stage, time)
         if lines:
             seg = np.array([[a @ basis.T, b @ basis.T] for a, b in lines])[:, :, :2]
-            ax.add_collection(LineCollection(seg, colors="black", linewidths=1.6, zorder=5))
+            ax.add_collection(LineCollection(list(seg), colors="black", linewidths=1.6, zorder=5))
             joints = seg.reshape(-1, 2)
             ax.scatter(joints[:, 0], joints[:, 1], s=9, c="crimson", zorder=6)
             pts2.append(joints)
@@ -264,7 +264,7 @@ def render(
         raise ArtBodyError(f"{out}: render writes .png or .gif")
     dpi = 100
     fig = plt.figure(figsize=(size / dpi, size / dpi), dpi=dpi)
-    ax = fig.add_axes([0, 0, 1, 0.94 if title else 1])
+    ax = fig.add_axes((0.0, 0.0, 1.0, 0.94 if title else 1.0))
     if title:
         fig.suptitle(title, fontsize=10)
     try:

@@ -70,7 +70,7 @@ def capsule(
     along: int = 8,
     caps: int = 4,
     cap_depth: float = 0.35,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, list[np.ndarray]]:
     """A closed tube from p0 to p1 with rounded caps reaching *cap_depth* x radius beyond its
     ends: points and quad/triangle faces.
 
@@ -102,7 +102,7 @@ def capsule(
     pts = np.concatenate([body, south[None], north[None]])
     n_rings = len(rings)
     s_idx, n_idx = len(body), len(body) + 1
-    faces = []
+    faces: list[np.ndarray] = []
     j = np.arange(around)
     jn = (j + 1) % around
     for i in range(n_rings - 1):
@@ -116,7 +116,9 @@ def capsule(
     return pts, faces
 
 
-def _faceset(name: str, parts: list[tuple[np.ndarray, list]], color, source: str) -> FaceSet:
+def _faceset(
+    name: str, parts: list[tuple[np.ndarray, list[np.ndarray]]], color, source: str
+) -> FaceSet:
     points, counts, indices = [], [], []
     base = 0
     for pts, faces in parts:
