@@ -178,6 +178,7 @@ class SceneView:
         self.last: Snapshot | None = None
         self.rebuilds = 0
         self.extent = 1.0  # the size of what is shown, in stage units
+        self.centre = np.zeros(3)  # and roughly where it is (world)
         self._bind: np.ndarray | None = None
 
     # -- reading the stage -----------------------------------------------------------------------
@@ -203,7 +204,7 @@ class SceneView:
                 continue
             if UsdGeom.Imageable(prim).ComputeVisibility(tc) == UsdGeom.Tokens.invisible:
                 continue
-            if has_api(prim, S.SKIN_API) and rig is not None:
+            if prim.GetParent().GetName() == S.SMOOTH_SKIN and rig is not None:
                 self._add_skin(prim, rig)
                 continue
             arrays = _mesh_arrays(prim, tc)
@@ -327,7 +328,12 @@ class SceneView:
         if not pts:
             return 1.0
         allp = np.concatenate([p.reshape(-1, 3) for p in pts])
-        ext = float(np.max(np.ptp(allp, axis=0))) if len(allp) else 1.0
+        if not len(allp):
+            return 1.0
+        # (joint-frame pieces are only sampled for the size, not placed: the centre is rough)
+        mid = 0.5 * (allp.min(axis=0) + allp.max(axis=0))
+        self.centre = snap.root[:3, :3] @ mid + snap.root[:3, 3]
+        ext = float(np.max(np.ptp(allp, axis=0)))
         return ext if ext > 0 else 1.0
 
     def _move(self, stage: Usd.Stage, snap: Snapshot) -> None:
