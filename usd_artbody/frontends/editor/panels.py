@@ -123,7 +123,7 @@ class Panels:
         scene.on_piece_click = self._piece_clicked
         self._build(title)
 
-    # -- layout -------------------------------------------------------------------------------------
+    # -- layout ---------------------------------------------------------------------------------
     def _build(self, title: str) -> None:
         gui = self.server.gui
         gui.configure_theme(show_share_button=False, control_width="large", show_logo=False)
@@ -461,9 +461,7 @@ class Panels:
 
     def _sync_joint(self, session: EditSession) -> None:
         self.scene.select(self.selected)
-        current = next(
-            (k for k, v in self._joint_labels.items() if v == self.selected), NO_JOINT
-        )
+        current = next((k for k, v in self._joint_labels.items() if v == self.selected), NO_JOINT)
         if self.joint_list.value != current:
             self.joint_list.value = current
         info = read_joint(session, self.selected, self.frame) if self.selected else None
@@ -471,12 +469,8 @@ class Panels:
         if info is None:
             self.joint_text.content = "no joint selected: pick one in the list or click its skin"
         else:
-            lims = " ".join(
-                f"{a:g}:{b:g}" for a, b in zip(info.lo, info.hi, strict=True)
-            )
-            vals = ", ".join(
-                f"{n}={v:g}" for n, v in zip(info.dof_names, info.values, strict=True)
-            )
+            lims = " ".join(f"{a:g}:{b:g}" for a, b in zip(info.lo, info.hi, strict=True))
+            vals = ", ".join(f"{n}={v:g}" for n, v in zip(info.dof_names, info.values, strict=True))
             parent = f"#{info.parent}" if info.parent is not None else "the body"
             self.joint_text.content = (
                 f"**#{info.id} {info.name}**: {info.type}, axis {info.axis}, under {parent}  \n"
@@ -617,4 +611,3 @@ class Panels:
                 self._bind_image.remove()
             with self.bind_folder:
                 self._bind_image = self.server.gui.add_image(image[..., :3])
-

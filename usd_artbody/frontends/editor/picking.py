@@ -8,7 +8,27 @@ one it leaves bound the limb along the ray, and the joint goes half-way between 
 from __future__ import annotations
 
 import numpy as np
-import trimesh
+
+
+def ray_hits(
+    vertices: np.ndarray, faces: np.ndarray, origin: np.ndarray, direction: np.ndarray
+) -> np.ndarray:
+    """Distances along the ray (unit *direction*) to every triangle it crosses, sorted
+    (Moller-Trumbore, vectorised over the triangles; no spatial index needed per click)."""
+    tri = np.asarray(vertices, dtype=np.float64)[np.asarray(faces)]
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    p = np.cross(direction, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > 1e-15
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = origin - tri[:, 0]
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, e1)
+    v = (q @ direction) * inv
+    t = np.einsum("ij,ij->i", e2, q) * inv
+    eps = 1e-12
+    hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)
+    return np.sort(t[hit])
 
 
 def depth_centre(
@@ -22,13 +42,9 @@ def depth_centre(
     direction = np.asarray(direction, dtype=np.float64)
     direction = direction / np.linalg.norm(direction)
     origin = np.asarray(origin, dtype=np.float64)
-    mesh = trimesh.Trimesh(np.asarray(vertices), np.asarray(faces), process=False)
-    hits, _, _ = mesh.ray.intersects_location(
-        origin[None], direction[None], multiple_hits=True
-    )
-    if len(hits) == 0:
+    depth = ray_hits(vertices, faces, origin, direction)
+    if len(depth) == 0:
         return None
-    depth = np.sort((hits - origin) @ direction)
     depth = depth[depth > 0] if np.any(depth > 0) else depth
     # Hits closer than a hair are one crossing counted twice (an edge or a shared vertex).
     scale = float(np.ptp(vertices, axis=0).max()) or 1.0

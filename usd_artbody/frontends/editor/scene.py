@@ -43,7 +43,8 @@ def joint_node(joint_id: int) -> str:
 
 
 def _rgb(c) -> tuple[int, int, int]:
-    return tuple(int(round(255 * min(max(float(v), 0.0), 1.0))) for v in c)  # type: ignore[return-value]
+    r, g, b = (round(255 * min(max(float(v), 0.0), 1.0)) for v in c)
+    return r, g, b
 
 
 def decompose(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -250,7 +251,7 @@ class SceneView:
             return np.array([np.array(m).T for m in stored])
         return rig.fk(rig.rest_dofs(), space="body")
 
-    # -- sending ------------------------------------------------------------------------------------
+    # -- sending --------------------------------------------------------------------------------
     def refresh(self, stage: Usd.Stage, time: float | None) -> bool:
         """Show *stage* at *time*: transforms only when the structure is unchanged (returns
         False), else a rebuild (returns True). Call it on the stage thread."""
@@ -338,7 +339,7 @@ class SceneView:
 
     def _move(self, stage: Usd.Stage, snap: Snapshot) -> None:
         rig = snap.rig
-        wxyz, pos, scale = decompose(snap.root)
+        wxyz, pos, _ = decompose(snap.root)
         if self._root is not None:
             self._root.wxyz, self._root.position = wxyz, pos
         if rig is None or rig.count == 0:

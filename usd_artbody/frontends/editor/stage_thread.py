@@ -174,8 +174,9 @@ class StageThread:
             res = run_parsed(self.session, ParsedLine(job.kind), strict=False)
             if res.changed:
                 self.lines.append(res.line)
-            return Outcome(job.kind, res.line if res.changed else None, res.message, {}, None,
-                           res.changed)
+            return Outcome(
+                job.kind, res.line if res.changed else None, res.message, {}, None, res.changed
+            )
         return self._command(job)
 
     def _command(self, job: Job) -> Outcome:
