@@ -79,7 +79,7 @@ def read_joint(session: EditSession, jid: int, time: float | None) -> JointInfo 
     lo, hi = j.limits
     dofs = j.dofs
     tc = None if time is None else time
-    values = [float(v) for v in j.dof_values(tc)]
+    values = [round(float(v), 6) for v in j.dof_values(tc)]  # float noise of the quaternions
     parent = j.parent
     animated = any(a.GetNumTimeSamples() for a in j.prim.GetAttributes())
     has = len(lo) == len(dofs)
