@@ -319,25 +319,35 @@ def _check_depth_centre(s: Session, head) -> None:
 
 
 def _drag_gizmo(s: Session) -> None:
-    """Drag the gizmo's first arrow on the screen (PivotControls)."""
-    gizmo = s.editor.panels.gizmo
-    origin = np.asarray(gizmo.position, dtype=float)
-    scale = 0.15 * s.editor.scene.extent
-    pts = s.page.evaluate(
-        """([o, ends]) => {
-          const m = window.__viserMutable; const r = document.querySelector('canvas')
-            .getBoundingClientRect();
-          const v = m.camera.position.clone();
-          return [o, ...ends].map((p) => { v.set(p[0], p[1], p[2]).project(m.camera);
-            return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height]; });
-        }""",
-        [origin.tolist(), [(origin + scale * 0.8 * np.eye(3)[k]).tolist() for k in range(3)]],
+    """Drag the gizmo's green (Y) arrow by 40 px: found on the screen near the gizmo's origin."""
+    import io
+
+    import imageio.v3 as iio
+
+    o = np.array(
+        s.page.evaluate(
+            """() => { const m = window.__viserMutable;
+              const g = m.nodeRefFromName['/ik_target']; g.updateMatrixWorld(true);
+              const r = document.querySelector('canvas').getBoundingClientRect();
+              const v = m.camera.position.clone().setFromMatrixPosition(g.matrixWorld)
+                .project(m.camera);
+              return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height]; }"""
+        )
     )
-    o = np.array(pts[0])
-    # The arrow that looks longest on the screen is the easiest to grab.
-    k = int(np.argmax([np.linalg.norm(np.array(p) - o) for p in pts[1:]]))
-    grab = np.array(pts[1 + k])
-    away = (grab - o) / np.linalg.norm(grab - o)
+
+    def green() -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        img = iio.imread(io.BytesIO(s.page.screenshot()))[..., :3].astype(int)
+        r, g, b = img[..., 0], img[..., 1], img[..., 2]
+        ys, xs = np.nonzero((g > 150) & (g > r + 50) & (g > b + 30))
+        near = np.hypot(xs - o[0], ys - o[1]) < 150
+        return (xs, ys, near) if near.sum() > 10 else None
+
+    xs, ys, near = wait_until(green, "the gizmo's green arrow on the screen", timeout=60)
+    pts = np.stack([xs[near], ys[near]], axis=1).astype(float)
+    far = pts[np.argmax(np.linalg.norm(pts - o, axis=1))]
+    grab = o + 0.7 * (far - o)
+    grab = pts[np.argmin(np.linalg.norm(pts - grab, axis=1))]  # on an arrow pixel
+    away = (far - o) / np.linalg.norm(far - o)
     s.page.mouse.move(*grab)
     s.page.mouse.down()
     s.page.mouse.move(*(grab + 40 * away), steps=10)
