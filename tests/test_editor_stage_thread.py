@@ -4,14 +4,18 @@ journal is the CLI's (`artbody undo` walks back through the editor's edits)."""
 
 from __future__ import annotations
 
+import re
 import shutil
+import signal
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.conftest import run_cli, write_mannequin
+from tests.helpers import run_cli, write_mannequin
 from usd_artbody.commands.journal_store import EditSession
 from usd_artbody.frontends.editor.picking import depth_centre
 from usd_artbody.frontends.editor.scene import triangles
@@ -179,3 +183,36 @@ def test_depth_centre_is_inside_the_limb() -> None:
     )
     quads = triangles(np.array([4, 3]), np.array([0, 1, 2, 3, 4, 5, 6]))
     assert sorted(quads.tolist()) == [[0, 1, 2], [0, 2, 3], [4, 5, 6]]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_artbody_edit_serves_locally_and_stops_cleanly_on_a_signal(tmp_path, sig) -> None:
+    """`artbody edit STAGE --no-open`: first line `serving STAGE at http://127.0.0.1:PORT/`, the
+    page answers there, and SIGINT/SIGTERM stop it with exit 0, the stage file untouched."""
+    pytest.importorskip("viser", reason="the browser editor needs viser: pip install '.[edit]'")
+    import urllib.request
+
+    stage = tmp_path / "h.usda"
+    assert run_cli("new", stage).code == 0
+    before = stage.read_bytes()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "usd_artbody.frontends.cli", "edit", str(stage), "--no-open"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+    )
+    try:
+        first = proc.stdout.readline()
+        m = re.fullmatch(rf"serving {re.escape(str(stage))} at (http://127\.0\.0\.1:\d+/)\n", first)
+        assert m, first
+        with urllib.request.urlopen(m.group(1), timeout=30) as page:
+            assert page.status == 200 and b"<html" in page.read().lower()
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, (out, err)
+    assert out.strip().endswith("stopped"), out
+    assert stage.read_bytes() == before

@@ -160,6 +160,15 @@ def build_parser() -> argparse.ArgumentParser:
     from usd_artbody.fileformat.cli_commands import add_parsers as add_fileformat_parsers
 
     add_fileformat_parsers(sub)  # 'cat' and 'check-plugin'
+    from usd_artbody.frontends.editor import server as editor_server
+
+    p = sub.add_parser(
+        "edit",
+        help="edit a stage in the browser: joints over the geometry, sliders, keys, IK, bind",
+        description=editor_server.DESCRIPTION,
+    )
+    editor_server.add_arguments(p)
+    p.set_defaults(handler=editor_server.run)
 
     p = sub.add_parser(
         "demo",

@@ -127,13 +127,22 @@ class EditorServer:
         self.close()
 
 
+DESCRIPTION = (
+    "edit a stage in the browser: every action is one registry command, undoable, recorded; "
+    "Save writes the stage and its undo journal (needs the edit extra: pip install "
+    "'usd-artbody[edit]')"
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``artbody edit`` arguments."""
-    p = argparse.ArgumentParser(
-        prog="artbody edit",
-        description="edit a stage in the browser: every action is one registry command, "
-        "undoable, recorded; Save writes the stage and its undo journal",
-    )
+    p = argparse.ArgumentParser(prog="artbody edit", description=DESCRIPTION)
+    add_arguments(p)
+    return p
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``artbody edit``'s arguments to *p* (the CLI's subparser, or :func:`build_parser`)."""
     p.add_argument("stage", metavar="STAGE", help="the stage file (a new one is made on Save)")
     p.add_argument("--port", type=int, default=None, help="port (default: a free one)")
     p.add_argument(
@@ -148,12 +157,15 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="let the stage's sublayers and references point outside its folder",
     )
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """``artbody edit STAGE [--port N] [--host H] [--no-open]``; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    return run(build_parser().parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve ``args.stage`` until SIGINT/SIGTERM; returns the exit status."""
     stop = threading.Event()
 
     def _stop(signum, frame) -> None:
