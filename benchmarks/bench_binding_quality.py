@@ -50,17 +50,16 @@ def load_model(name: str) -> dict:
 
     from usd_artbody.binding.preprocessing import skeleton_array
     from usd_artbody.kinematics.rig import Rig
-    from usd_artbody.model.skeleton_spec import build_body
+    from usd_artbody.model.body_build import build_body
 
     if name == "MakeHuman":
-        from usd_artbody.formats.meshes import load_obj
-
         from usd_artbody.formats.makehuman import (
             obj_used_vertices,
             obj_vertices,
             read_mhskel,
             read_mhw,
         )
+        from usd_artbody.formats.obj import load_obj
 
         obj = MH / "makehuman_body.obj"
         v = obj_vertices(obj)
@@ -72,9 +71,8 @@ def load_model(name: str) -> dict:
         artist = artist[obj_used_vertices(obj)].astype(np.float64)
         source = obj
     else:
-        from usd_artbody.formats.gltf_skeleton import skeleton_spec_from_skin
-
         from usd_artbody.formats.gltf import load_gltf_skin
+        from usd_artbody.formats.gltf.skeleton import skeleton_spec_from_skin
 
         source = next(GLTF.glob(f"{name}.gl*"))
         sk = load_gltf_skin(source)
@@ -201,8 +199,8 @@ def scale(triangles: int) -> dict:
     from usd_artbody.binding.bind import BindOptions, bind_facesets
     from usd_artbody.binding.preprocessing import skeleton_array
     from usd_artbody.kinematics.rig import Rig
+    from usd_artbody.model.body_build import build_body
     from usd_artbody.model.faceset import FaceSet
-    from usd_artbody.model.skeleton_spec import build_body
     from usd_artbody.templates.sample_data import tube_mesh
 
     stage = Usd.Stage.CreateInMemory()

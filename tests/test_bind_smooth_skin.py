@@ -10,17 +10,17 @@ from pathlib import Path
 
 import numpy as np
 from pxr import Gf, Usd, UsdGeom, UsdSkel
-from usd_artbody.formats.gltf_skeleton import skeleton_spec_from_skin
 
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.smooth_skin import posed_smooth_skins
 from usd_artbody.binding.stage_writer import write_binding
 from usd_artbody.formats.gltf import load_gltf_skin
+from usd_artbody.formats.gltf.skeleton import skeleton_spec_from_skin
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model.body import Body
+from usd_artbody.model.body_build import build_body
 from usd_artbody.model.faceset import FaceSet
-from usd_artbody.model.skeleton_spec import build_body
 from usd_artbody.stage.usdskel import export_usdskel
 from usd_artbody.stage.validation import validate
 

@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pxr import Usd
-from usd_artbody.formats.gltf_skeleton import skeleton_spec_from_skin
 
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.fit import FitWarning
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.formats.gltf import load_gltf_skin
+from usd_artbody.formats.gltf.skeleton import skeleton_spec_from_skin
 from usd_artbody.kinematics.rig import Rig
-from usd_artbody.model.skeleton_spec import build_body
+from usd_artbody.model.body_build import build_body
 
 GLTF = Path(__file__).resolve().parent / "data" / "gltf"
 

@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pxr import Usd
-from usd_artbody.formats.meshes import load_obj
 
 from usd_artbody.binding.bind import BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
@@ -26,8 +25,9 @@ from usd_artbody.formats.makehuman import (
     read_mhskel,
     read_mhw,
 )
+from usd_artbody.formats.obj import load_obj
 from usd_artbody.kinematics.rig import Rig
-from usd_artbody.model.skeleton_spec import build_body
+from usd_artbody.model.body_build import build_body
 
 MH = Path(__file__).resolve().parent / "data" / "makehuman"
 BLENDER_FACE = 0.641

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from usd_artbody.formats.meshes import load_obj
 
 from usd_artbody.binding.scoring import face_truth
 from usd_artbody.errors import InputError
@@ -20,6 +19,7 @@ from usd_artbody.formats.makehuman import (
     read_mhskel,
     read_mhw,
 )
+from usd_artbody.formats.obj import load_obj
 
 MH = Path(__file__).resolve().parent / "data" / "makehuman"
 

@@ -68,7 +68,7 @@ def obj_vertices(path: str | os.PathLike[str]) -> np.ndarray:
 
 def obj_used_vertices(path: str | os.PathLike[str]) -> np.ndarray:
     """Sorted file indices (0-based) of the vertices an OBJ's faces use: the order in which
-    :func:`usd_artbody.formats.meshes.load_obj` keeps a single-group file's points."""
+    :func:`usd_artbody.formats.obj.load_obj` keeps a single-group file's points."""
     p = Path(path)
     used: list[int] = []
     count = 0

@@ -110,7 +110,7 @@ class Snapshot:
 
 
 def _mesh_arrays(prim: Usd.Prim, tc: Usd.TimeCode) -> tuple[np.ndarray, np.ndarray] | None:
-    from usd_artbody.formats.usd_meshes import implicit_shape
+    from usd_artbody.formats.usd.meshes import implicit_shape
 
     if prim.IsA(UsdGeom.Mesh):
         mesh = UsdGeom.Mesh(prim)
