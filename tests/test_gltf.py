@@ -164,8 +164,18 @@ def test_cesium_against_trimesh(cesium):
 
 def test_cesium_through_load_geometry(cesium):
     (fs,) = load_geometry(CESIUM)
-    # skinned: the node's transform is not applied, points stay in bind space
-    np.testing.assert_array_equal(fs.points, cesium.meshes[0].faceset.points)
+    # skinned: placed by the skin at rest (the spec), so the figure stands in glTF's Y-up world
+    mesh = cesium.meshes[0]
+    world = _lbs(
+        mesh.faceset.points, mesh.joints, mesh.weights, cesium.rest_world @ cesium.inverse_bind
+    )
+    np.testing.assert_allclose(fs.points, world, atol=1e-6)
+    np.testing.assert_allclose(
+        fs.points, _apply(cesium.bind_to_world, mesh.faceset.points), atol=1e-5
+    )
+    np.testing.assert_allclose(mesh.rest_points, world, atol=1e-9)
+    assert fs.points[:, 1].min() == pytest.approx(0.0, abs=1e-5)  # standing on the ground, Y up
+    assert fs.points[:, 1].max() == pytest.approx(1.50655, abs=1e-4)
     assert fs.color == (1.0, 1.0, 1.0)
     assert fs.normals_interpolation == "vertex" and fs.normals.shape == (3273, 3)
     assert fs.group_path == ("Z_UP", "Armature", "Cesium_Man")

@@ -24,8 +24,12 @@ Conventions
 - **Space**: a primitive of an unskinned node is carried to world space by the node's world
   matrix (normals by its inverse transpose); a mirroring matrix (negative determinant) makes
   the FaceSet ``"leftHanded"``, as glTF's winding rule says. A primitive of a *skinned* node
-  stays as stored: glTF ignores a skinned node's transform and the vertices are in the
-  skeleton's bind space, the space in which :attr:`GltfSkin.bind_world` places the joints.
+  is placed as the specification says: the node's own transform is ignored and each vertex
+  goes to ``sum_k w_k * world[joint_k] @ inverseBind[joint_k] @ v`` with the joints' rest
+  (node) world matrices, i.e. the skin at rest in world space. :func:`load_gltf_meshes`
+  returns that; :attr:`SkinnedFaceSet.faceset` keeps the stored bind-space points and
+  :attr:`SkinnedFaceSet.rest_points` the world ones. World space is glTF's: Y up, metres,
+  nothing guessed from the model's shape.
 - **Colour**: ``color`` is the material's ``baseColorFactor`` (rgb), None without a material;
   ``COLOR_0`` gives per-vertex ``colors`` (times the factor). Normals are ``NORMAL``, per
   vertex. Textures are not read.
@@ -87,6 +91,9 @@ _TRIANGLES, _TRIANGLE_STRIP, _TRIANGLE_FAN = 4, 5, 6
 _MODE_NAMES = {0: "POINTS", 1: "LINES", 2: "LINE_LOOP", 3: "LINE_STRIP"}
 _UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression")
 
+WEIGHT_SUM_TOLERANCE = 2e-3
+"""How far a vertex's weights may sum from one before they are renormalised with a warning."""
+
 MAX_ACCESSOR_ELEMENTS = 1 << 28
 """Largest ``count`` accepted for an accessor that has no bufferView (it is allocated)."""
 
@@ -116,12 +123,16 @@ class SkinnedFaceSet:
         (N, 4k) int32 joint indices per point, into :attr:`GltfSkin.joint_names` (not the
         file's ``skin.joints`` order); k = the number of ``JOINTS_n`` sets, usually 1.
     weights
-        (N, 4k) float64 weights matching ``joints``, as stored (not renormalised).
+        (N, 4k) float64 weights matching ``joints``; rows that do not sum to one (beyond
+        :data:`WEIGHT_SUM_TOLERANCE`) are renormalised with a :class:`GltfWarning`.
+    rest_points
+        (N, 3) the points skinned at rest in world space (glTF's Y-up metres).
     """
 
     faceset: FaceSet
     joints: np.ndarray
     weights: np.ndarray
+    rest_points: np.ndarray
 
 
 @dataclass(eq=False)
@@ -229,7 +240,63 @@ def load_gltf_meshes(path: str | os.PathLike[str], allow_outside: bool = False) 
         For primitives skipped (points, lines, no POSITION).
     """
     doc = _Document.open(path, allow_outside)
-    return [record.faceset for record in _read_scene_primitives(doc)]
+    records = _read_scene_primitives(doc)
+    for record in records:
+        if record.skin is not None and record.joints is not None and record.weights is not None:
+            mats = skin_rest_matrices(doc, record.skin)
+            fs = record.faceset
+            fs.points = _blend(mats, record.joints, record.weights, fs.points)
+            if fs.normals is not None:
+                fs.normals = _blend(mats, record.joints, record.weights, fs.normals, vectors=True)
+    return [record.faceset for record in records]
+
+
+def skin_rest_matrices(doc: _Document, skin: int, world: np.ndarray | None = None) -> np.ndarray:
+    """(n, 4, 4) ``world[joint] @ inverseBind`` per joint of *skin*, in the file's
+    ``skin.joints`` order (what JOINTS_0 indexes); *world* defaults to the rest node worlds."""
+    joints, ibm = _skin_joints_and_ibm(doc, skin)
+    w = doc.graph().world if world is None else world
+    return w[joints] @ ibm
+
+
+def _blend(
+    mats: np.ndarray,
+    joints: np.ndarray,
+    weights: np.ndarray,
+    values: np.ndarray,
+    vectors: bool = False,
+) -> np.ndarray:
+    """Linear blend skinning of points (or unit vectors, renormalised) by (n, 4, 4) *mats*."""
+    blended = np.einsum("nk,nkij->nij", weights, mats[joints])
+    if not vectors:
+        return np.einsum("nij,nj->ni", blended[:, :3, :3], values) + blended[:, :3, 3]
+    out = np.einsum("nij,nj->ni", np.linalg.inv(blended[:, :3, :3]).transpose(0, 2, 1), values)
+    lengths = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.divide(out, lengths, out=out, where=lengths > 0)
+
+
+def _skin_joints_and_ibm(doc: _Document, skin: int) -> tuple[list[int], np.ndarray]:
+    """A skin's joint nodes and inverse bind matrices, in the file's order, checked."""
+    where = f"skin[{skin}]"
+    spec = doc.obj(doc.array("skins")[skin], where)
+    joints = doc.index_list(spec.get("joints"), "nodes", f"{where}.joints")
+    if not joints:
+        raise doc.error("has no joints", where)
+    if len(set(joints)) != len(joints):
+        raise doc.error("lists a joint node twice", where)
+    ibm_ref = spec.get("inverseBindMatrices")
+    if ibm_ref is None:
+        return joints, np.tile(np.eye(4), (len(joints), 1, 1))
+    index = doc.index(ibm_ref, "accessors", f"{where}.inverseBindMatrices")
+    inverse_bind = doc.accessor(index, types=("MAT4",), floats=True)
+    if len(inverse_bind) < len(joints):
+        raise doc.error(
+            f"has {len(inverse_bind)} inverse bind matrices for {len(joints)} joints",
+            f"accessor[{index}]",
+        )
+    if not np.all(np.isfinite(inverse_bind)):
+        raise doc.error("an inverse bind matrix is not finite", f"accessor[{index}]")
+    return joints, inverse_bind[: len(joints)]
 
 
 def load_gltf_skin(
@@ -261,11 +328,7 @@ def load_gltf_skin(
         raise doc.error(f"no skin {skin} (the file has {len(skins)})", "skins")
     where = f"skin[{skin}]"
     spec = doc.obj(skins[skin], where)
-    joints = doc.index_list(spec.get("joints"), "nodes", f"{where}.joints")
-    if not joints:
-        raise doc.error("has no joints", where)
-    if len(set(joints)) != len(joints):
-        raise doc.error("lists a joint node twice", where)
+    joints, file_ibm = _skin_joints_and_ibm(doc, skin)
     graph = doc.graph()
     joint_set = {node: k for k, node in enumerate(joints)}
 
@@ -285,18 +348,7 @@ def load_gltf_skin(
     )
     joint_nodes = np.array([joints[k] for k in order], dtype=np.int64)
 
-    ibm_ref = spec.get("inverseBindMatrices")
-    if ibm_ref is None:
-        inverse_bind = np.tile(np.eye(4), (len(joints), 1, 1))
-    else:
-        index = doc.index(ibm_ref, "accessors", f"{where}.inverseBindMatrices")
-        inverse_bind = doc.accessor(index, types=("MAT4",), floats=True)
-        if len(inverse_bind) < len(joints):
-            raise doc.error(
-                f"has {len(inverse_bind)} inverse bind matrices for {len(joints)} joints",
-                f"accessor[{index}]",
-            )
-        inverse_bind = inverse_bind[: len(joints)][order]
+    inverse_bind = file_ibm[order]
     try:
         bind_world = np.linalg.inv(inverse_bind)
     except np.linalg.LinAlgError as exc:
@@ -321,7 +373,11 @@ def load_gltf_skin(
         joints_arr = new_index[record.joints] if record.joints is not None else None
         if joints_arr is None or record.weights is None:
             raise doc.error("a skinned primitive needs JOINTS_0 and WEIGHTS_0", record.where)
-        meshes.append(SkinnedFaceSet(record.faceset, joints_arr.astype(np.int32), record.weights))
+        rest = _blend(graph.world[joints] @ file_ibm, record.joints, record.weights,
+                      record.faceset.points)  # fmt: skip
+        meshes.append(
+            SkinnedFaceSet(record.faceset, joints_arr.astype(np.int32), record.weights, rest)
+        )
     return GltfSkin(
         name=str(spec.get("name") or f"skin_{skin}"),
         source_file=doc.source,
@@ -341,6 +397,31 @@ def load_gltf_skin(
         bind_to_world=placements[0].copy() if same else None,
         meshes=meshes,
     )
+
+
+def node_worlds(parents: np.ndarray, local: np.ndarray) -> np.ndarray | None:
+    """World matrices of every node: ``world[n] = world[parent[n]] @ local[n]`` (column
+    vectors); None if the parents have a cycle. *local* may carry leading batch axes
+    (``(..., nodes, 4, 4)``, e.g. one set per animation time)."""
+    n_nodes = len(parents)
+    world = np.full(local.shape, np.nan)
+    done = np.zeros(n_nodes, dtype=bool)
+    for n in range(n_nodes):
+        chain = []
+        p = n
+        while p >= 0 and not done[p]:
+            chain.append(p)
+            if len(chain) > n_nodes:
+                return None
+            p = int(parents[p])
+        above = (
+            world[..., p, :, :] if p >= 0 else np.broadcast_to(np.eye(4), (*local.shape[:-3], 4, 4))
+        )
+        for c in reversed(chain):
+            above = above @ local[..., c, :, :]
+            world[..., c, :, :] = above
+            done[c] = True
+    return world
 
 
 def node_local_matrix(node: dict[str, Any]) -> np.ndarray:
@@ -503,19 +584,9 @@ class _Document:
                 local[n] = node_local_matrix(spec)
             except (ValueError, TypeError) as exc:
                 raise self.error(str(exc), f"node[{n}]") from exc
-        world = np.full((len(nodes), 4, 4), np.nan)
-        for n in range(len(nodes)):
-            chain = []
-            p = n
-            while p >= 0 and np.isnan(world[p, 3, 3]):
-                chain.append(p)
-                if len(chain) > len(nodes):
-                    raise self.error("the node hierarchy has a cycle", f"node[{n}]")
-                p = parents[p]
-            above = world[p] if p >= 0 else np.eye(4)
-            for c in reversed(chain):
-                above = above @ local[c]
-                world[c] = above
+        world = node_worlds(parents, local)
+        if world is None:
+            raise self.error("the node hierarchy has a cycle", "nodes")
         self._graph = _Graph(parents, local, world)
         return self._graph
 
@@ -790,6 +861,8 @@ def _parse_json(text: bytes, source: str, offset: int | None) -> dict[str, Any]:
         raise GltfError(f"bad JSON: {exc.msg}", source, where) from exc
     except RecursionError as exc:
         raise GltfError("JSON nested too deeply", source) from exc
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise GltfError(f"bad JSON: {str(exc).split(';')[0]}", source) from exc
     if not isinstance(gltf, dict):
         raise GltfError("the JSON is not an object", source)
     return gltf
@@ -1020,4 +1093,18 @@ def _influences(
         k += 1
     if not joint_sets:
         return None, None
-    return np.concatenate(joint_sets, axis=1), np.concatenate(weight_sets, axis=1)
+    weights = np.concatenate(weight_sets, axis=1)
+    sums = weights.sum(axis=1)
+    if len(sums) and sums.min() <= 0.0:
+        bad = int(np.argmin(sums))
+        raise doc.error(f"vertex {bad} has no weight on any joint", f"{where}.WEIGHTS_0")
+    off = np.abs(sums - 1.0) > WEIGHT_SUM_TOLERANCE
+    if np.any(off):
+        first = int(np.flatnonzero(off)[0])
+        warnings.warn(
+            f"{doc.source}: {where}: the weights of {int(off.sum())} vertices do not sum to one "
+            f"(vertex {first}: {sums[first]:.4g}); renormalised",
+            GltfWarning,
+            stacklevel=4,
+        )
+    return np.concatenate(joint_sets, axis=1), weights / sums[:, None]
