@@ -126,8 +126,9 @@ def test_cesium_weights_and_bind_pose_identity(cesium):
     np.testing.assert_allclose(
         cesium.bind_world @ cesium.inverse_bind, np.tile(np.eye(4), (19, 1, 1)), atol=1e-6
     )
-    posed = _lbs(fs.points, mesh.joints, mesh.weights, cesium.bind_world @ cesium.inverse_bind)
-    np.testing.assert_allclose(posed, fs.points, atol=1e-5)
+    bind = mesh.bind_points
+    posed = _lbs(bind, mesh.joints, mesh.weights, cesium.bind_world @ cesium.inverse_bind)
+    np.testing.assert_allclose(posed, bind, atol=1e-5)
 
 
 def test_cesium_rest_is_bind_pose_in_armature_space(cesium):
@@ -145,7 +146,7 @@ def test_cesium_rest_is_bind_pose_in_armature_space(cesium):
     np.testing.assert_allclose(armature_world[:3, :3], [[0, 1, 0], [0, 0, 1], [1, 0, 0]], atol=1e-7)
     # so skinning with the rest pose moves the mesh rigidly into world space (Y up)
     (mesh,) = cesium.meshes
-    pts = mesh.faceset.points
+    pts = mesh.bind_points
     posed = _lbs(pts, mesh.joints, mesh.weights, cesium.rest_world @ cesium.inverse_bind)
     np.testing.assert_allclose(posed, _apply(armature_world, pts), atol=1e-5)
     # points in bind space are Z up, 1.5 units tall
@@ -157,8 +158,8 @@ def test_cesium_against_trimesh(cesium):
     (mesh,) = cesium.meshes
     scene = trimesh.load(CESIUM, process=False)
     (ref,) = scene.geometry.values()
-    # identical vertex positions, in the same order, and the same triangles
-    np.testing.assert_array_equal(mesh.faceset.points, ref.vertices)
+    # identical stored vertex positions, in the same order, and the same triangles
+    np.testing.assert_array_equal(mesh.bind_points, ref.vertices)
     np.testing.assert_array_equal(mesh.faceset.triangulated(), ref.faces)
 
 
@@ -167,13 +168,11 @@ def test_cesium_through_load_geometry(cesium):
     # skinned: placed by the skin at rest (the spec), so the figure stands in glTF's Y-up world
     mesh = cesium.meshes[0]
     world = _lbs(
-        mesh.faceset.points, mesh.joints, mesh.weights, cesium.rest_world @ cesium.inverse_bind
+        mesh.bind_points, mesh.joints, mesh.weights, cesium.rest_world @ cesium.inverse_bind
     )
     np.testing.assert_allclose(fs.points, world, atol=1e-6)
-    np.testing.assert_allclose(
-        fs.points, _apply(cesium.bind_to_world, mesh.faceset.points), atol=1e-5
-    )
-    np.testing.assert_allclose(mesh.rest_points, world, atol=1e-9)
+    np.testing.assert_allclose(fs.points, _apply(cesium.bind_to_world, mesh.bind_points), atol=1e-5)
+    np.testing.assert_allclose(mesh.faceset.points, world, atol=1e-9)
     assert fs.points[:, 1].min() == pytest.approx(0.0, abs=1e-5)  # standing on the ground, Y up
     assert fs.points[:, 1].max() == pytest.approx(1.50655, abs=1e-4)
     assert fs.color == (1.0, 1.0, 1.0)
@@ -202,13 +201,15 @@ def test_rigged_simple():
     np.testing.assert_allclose(
         skin.bind_to_world, [[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]], atol=1e-7
     )
-    posed = _lbs(
-        mesh.faceset.points, mesh.joints, mesh.weights, skin.bind_world @ skin.inverse_bind
-    )
-    np.testing.assert_allclose(posed, mesh.faceset.points, atol=1e-5)
+    posed = _lbs(mesh.bind_points, mesh.joints, mesh.weights, skin.bind_world @ skin.inverse_bind)
+    np.testing.assert_allclose(posed, mesh.bind_points, atol=1e-5)
     assert mesh.faceset.color == pytest.approx((0.2796354, 0.64, 0.2109439))
     (ref,) = trimesh.load(RIGGED, process=False).geometry.values()
-    np.testing.assert_array_equal(mesh.faceset.points, ref.vertices)
+    np.testing.assert_array_equal(mesh.bind_points, ref.vertices)
+    # at rest in world space: the Z_UP node turns bind space's Z up to glTF's Y up
+    np.testing.assert_allclose(
+        mesh.faceset.points, _apply(skin.bind_to_world, mesh.bind_points), atol=1e-5
+    )
     np.testing.assert_array_equal(mesh.faceset.triangulated(), ref.faces)
 
 
@@ -455,8 +456,8 @@ def test_skin_joint_order_is_made_topological(tmp_path: Path):
     np.testing.assert_array_equal(
         mesh.joints, [[1, 1, 1, 1], [1, 0, 1, 1], [0, 1, 1, 1], [0, 1, 1, 1]]
     )
-    # the skinned node's own translation is ignored
-    np.testing.assert_array_equal(mesh.faceset.points, QUAD)
+    # the skinned node's own translation is ignored: stored points, placed by the joints
+    np.testing.assert_array_equal(mesh.bind_points, QUAD)
     # rest_local is the node's own transform; the non-joint node shows in rest_world only
     np.testing.assert_allclose(skin.rest_local[1][:3, 3], [0, -1, 0])
     np.testing.assert_allclose(skin.rest_world[1][:3, 3], [0, 0, 3])

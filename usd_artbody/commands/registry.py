@@ -175,6 +175,7 @@ def _load() -> None:
         geometry_commands,
         ik_commands,
         inspect_commands,
+        interchange_commands,
         motion_commands,
         physics_commands,
     )

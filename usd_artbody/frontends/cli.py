@@ -48,7 +48,7 @@ EXIT_USAGE = 2
 EXIT_INTERNAL = 3
 
 # Subcommands with their own adapter below; every other registry command is generated.
-_OWN = ("import", "bind")
+_OWN = ("import", "import-rig", "bind")
 
 
 def formats_help(role: str) -> str:
@@ -198,6 +198,13 @@ def build_parser() -> argparse.ArgumentParser:
         "new stage: the body prim with one Mesh per faceset under /<Body>/Geom.",
     )
     registry.add_arguments(p, imp)
+    p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
+    _add_json(p)
+    _add_journal_options(p)
+
+    rig = registry.get("import-rig")  # makes a new stage, as 'import'
+    p = sub.add_parser("import-rig", help=rig.help, description=rig.description)
+    registry.add_arguments(p, rig)
     p.add_argument("-o", "--output", required=True, metavar="OUT.usda")
     _add_json(p)
     _add_journal_options(p)
@@ -415,15 +422,16 @@ def cmd_new(args) -> int:
 
 
 def cmd_import(args) -> int:
+    """``import GEOMETRY -o OUT`` and ``import-rig RIG -o OUT``: the command on a new stage."""
     from usd_artbody.commands.journal_store import EditSession
     from usd_artbody.frontends.script import format_command
 
     _check_record(args)
-    cmd = registry.get("import")
+    cmd = registry.get(args.command)
     session = EditSession.new(journal=not args.no_journal)
     params = _params(args, cmd)
-    line = format_command("import", params)
-    return _finish_edit(args, session, [line], session.run("import", params, line))
+    line = format_command(cmd.name, params)
+    return _finish_edit(args, session, [line], session.run(cmd.name, params, line))
 
 
 def cmd_bind(args) -> int:
@@ -578,6 +586,7 @@ def cmd_usdview_plugin_path(args) -> int:
 _HANDLERS = {
     "new": cmd_new,
     "import": cmd_import,
+    "import-rig": cmd_import,
     "demo": cmd_demo,
     "bind": cmd_bind,
     "run": cmd_run,

@@ -27,8 +27,8 @@ Conventions
   is placed as the specification says: the node's own transform is ignored and each vertex
   goes to ``sum_k w_k * world[joint_k] @ inverseBind[joint_k] @ v`` with the joints' rest
   (node) world matrices, i.e. the skin at rest in world space. :func:`load_gltf_meshes`
-  returns that; :attr:`SkinnedFaceSet.faceset` keeps the stored bind-space points and
-  :attr:`SkinnedFaceSet.rest_points` the world ones. World space is glTF's: Y up, metres,
+  returns that, and so does :attr:`SkinnedFaceSet.faceset`; the stored bind-space points
+  are :attr:`SkinnedFaceSet.bind_points`. World space is glTF's: Y up, metres,
   nothing guessed from the model's shape.
 - **Colour**: ``color`` is the material's ``baseColorFactor`` (rgb), None without a material;
   ``COLOR_0`` gives per-vertex ``colors`` (times the factor). Normals are ``NORMAL``, per
@@ -118,21 +118,23 @@ class SkinnedFaceSet:
     Parameters
     ----------
     faceset
-        The primitive's geometry; points are in the skeleton's bind space.
+        The primitive's geometry, skinned at rest in world space (what
+        :func:`load_gltf_meshes` gives).
     joints
         (N, 4k) int32 joint indices per point, into :attr:`GltfSkin.joint_names` (not the
         file's ``skin.joints`` order); k = the number of ``JOINTS_n`` sets, usually 1.
     weights
         (N, 4k) float64 weights matching ``joints``; rows that do not sum to one (beyond
         :data:`WEIGHT_SUM_TOLERANCE`) are renormalised with a :class:`GltfWarning`.
-    rest_points
-        (N, 3) the points skinned at rest in world space (glTF's Y-up metres).
+    bind_points
+        (N, 3) the points as stored, in the skeleton's bind space (what the inverse bind
+        matrices apply to).
     """
 
     faceset: FaceSet
     joints: np.ndarray
     weights: np.ndarray
-    rest_points: np.ndarray
+    bind_points: np.ndarray
 
 
 @dataclass(eq=False)
@@ -239,7 +241,7 @@ def load_gltf_meshes(path: str | os.PathLike[str], allow_outside: bool = False) 
     GltfWarning
         For primitives skipped (points, lines, no POSITION).
     """
-    doc = _Document.open(path, allow_outside)
+    doc = Document.open(path, allow_outside)
     records = _read_scene_primitives(doc)
     for record in records:
         if record.skin is not None and record.joints is not None and record.weights is not None:
@@ -251,7 +253,7 @@ def load_gltf_meshes(path: str | os.PathLike[str], allow_outside: bool = False) 
     return [record.faceset for record in records]
 
 
-def skin_rest_matrices(doc: _Document, skin: int, world: np.ndarray | None = None) -> np.ndarray:
+def skin_rest_matrices(doc: Document, skin: int, world: np.ndarray | None = None) -> np.ndarray:
     """(n, 4, 4) ``world[joint] @ inverseBind`` per joint of *skin*, in the file's
     ``skin.joints`` order (what JOINTS_0 indexes); *world* defaults to the rest node worlds."""
     joints, ibm = _skin_joints_and_ibm(doc, skin)
@@ -275,7 +277,7 @@ def _blend(
     return np.divide(out, lengths, out=out, where=lengths > 0)
 
 
-def _skin_joints_and_ibm(doc: _Document, skin: int) -> tuple[list[int], np.ndarray]:
+def _skin_joints_and_ibm(doc: Document, skin: int) -> tuple[list[int], np.ndarray]:
     """A skin's joint nodes and inverse bind matrices, in the file's order, checked."""
     where = f"skin[{skin}]"
     spec = doc.obj(doc.array("skins")[skin], where)
@@ -322,7 +324,11 @@ def load_gltf_skin(
     GltfError
         If the file is malformed, has no such skin, or its joints do not form a tree.
     """
-    doc = _Document.open(path, allow_outside)
+    return read_skin(Document.open(path, allow_outside), skin)
+
+
+def read_skin(doc: Document, skin: int) -> GltfSkin:
+    """:func:`load_gltf_skin` on an open document."""
     skins = doc.array("skins")
     if not isinstance(skin, int) or not 0 <= skin < len(skins):
         raise doc.error(f"no skin {skin} (the file has {len(skins)})", "skins")
@@ -373,11 +379,13 @@ def load_gltf_skin(
         joints_arr = new_index[record.joints] if record.joints is not None else None
         if joints_arr is None or record.weights is None:
             raise doc.error("a skinned primitive needs JOINTS_0 and WEIGHTS_0", record.where)
-        rest = _blend(graph.world[joints] @ file_ibm, record.joints, record.weights,
-                      record.faceset.points)  # fmt: skip
-        meshes.append(
-            SkinnedFaceSet(record.faceset, joints_arr.astype(np.int32), record.weights, rest)
-        )
+        mats = graph.world[joints] @ file_ibm
+        fs = record.faceset
+        stored = fs.points
+        fs.points = _blend(mats, record.joints, record.weights, stored)
+        if fs.normals is not None:
+            fs.normals = _blend(mats, record.joints, record.weights, fs.normals, vectors=True)
+        meshes.append(SkinnedFaceSet(fs, joints_arr.astype(np.int32), record.weights, stored))
     return GltfSkin(
         name=str(spec.get("name") or f"skin_{skin}"),
         source_file=doc.source,
@@ -480,8 +488,9 @@ class _Graph:
     world: np.ndarray  # (nodes, 4, 4)
 
 
-class _Document:
-    """The parsed JSON of one glTF file, with lazily loaded buffers."""
+class Document:
+    """The parsed JSON of one glTF file, with lazily loaded buffers (:meth:`open` it; the
+    other readers of this package, animation and rig, work on it)."""
 
     def __init__(
         self,
@@ -500,7 +509,7 @@ class _Document:
     # construction
 
     @classmethod
-    def open(cls, path: str | os.PathLike[str], allow_outside: bool = False) -> _Document:
+    def open(cls, path: str | os.PathLike[str], allow_outside: bool = False) -> Document:
         source = os.fspath(path)
         data = read_input(source, GltfError)
         if data[:4] == _GLB_MAGIC:
@@ -899,7 +908,7 @@ class _Primitive:
     weights: np.ndarray | None
 
 
-def _read_scene_primitives(doc: _Document) -> list[_Primitive]:
+def _read_scene_primitives(doc: Document) -> list[_Primitive]:
     """Every triangle primitive of the default scene's mesh nodes, names made unique."""
     graph = doc.graph()
     records: list[_Primitive] = []
@@ -948,7 +957,7 @@ def _read_scene_primitives(doc: _Document) -> list[_Primitive]:
 
 
 def _read_primitive(
-    doc: _Document,
+    doc: Document,
     prim: Any,
     where: str,
     name: str,
@@ -1027,7 +1036,7 @@ def _read_primitive(
     return _Primitive(faceset, where, skin, joints, weights)
 
 
-def _triangles(doc: _Document, indices: np.ndarray, mode: int, where: str) -> np.ndarray:
+def _triangles(doc: Document, indices: np.ndarray, mode: int, where: str) -> np.ndarray:
     n = len(indices)
     if mode == _TRIANGLES:
         if n % 3:
@@ -1042,7 +1051,7 @@ def _triangles(doc: _Document, indices: np.ndarray, mode: int, where: str) -> np
 
 
 def _colors(
-    doc: _Document, prim: dict[str, Any], attributes: dict[str, Any], n_points: int, where: str
+    doc: Document, prim: dict[str, Any], attributes: dict[str, Any], n_points: int, where: str
 ) -> tuple[tuple[float, float, float] | None, np.ndarray | None]:
     factor = None
     if "material" in prim:
@@ -1065,7 +1074,7 @@ def _colors(
 
 
 def _influences(
-    doc: _Document, attributes: dict[str, Any], n_points: int, skin: int, where: str
+    doc: Document, attributes: dict[str, Any], n_points: int, skin: int, where: str
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Concatenated JOINTS_n and WEIGHTS_n (file joint positions), checked; None if absent."""
     spec = doc.obj(doc.array("skins")[skin], f"skin[{skin}]")

@@ -25,7 +25,7 @@ GLTF_FORWARD = (0.0, 0.0, 1.0)
 
 def skin_points(skin: GltfSkin) -> np.ndarray:
     """All skinned mesh points of the skin at rest, in world space."""
-    pts = [m.rest_points for m in skin.meshes]
+    pts = [m.faceset.points for m in skin.meshes]
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 

@@ -1,0 +1,113 @@
+"""Rigs in and out as DCCs hold them: ``import-rig`` (a rigged glTF as it is: skeleton, the
+artist's smooth skin, animation clips as keys) and ``export-gltf`` (the body as a glTF skin
+with its motion, metres and Y up).
+
+Clips on the timeline: ``--clip NAME`` puts that clip's time 0 at the stage's start time code
+(0 on a new stage) and its seconds at ``timeCodesPerSecond``; without it every clip is
+imported, one after another one second apart, and the root layer's ``customLayerData``
+``artbody:clips`` names each clip's range of time codes (``{"Walk": (0, 24)}``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+from pxr import Gf, Sdf, Usd, UsdGeom, Vt
+
+from usd_artbody.commands.registry import Param, Result, command
+from usd_artbody.errors import CommandError
+from usd_artbody.formats import names
+from usd_artbody.formats.gltf.reader import GltfWarning
+
+CLIPS_KEY = "artbody:clips"
+"""customLayerData key: clip name -> (first, last) time code."""
+
+DEFAULT_TCPS = 24.0
+
+
+@command(
+    "import-rig",
+    "bring a rigged glTF/GLB in as it is: skeleton, skinned meshes with the artist's weights "
+    "(a smooth skin, no re-binding) and its animation clips as keys",
+    [
+        Param("rig", "path", "the glTF/GLB file", positional=True, required=True, metavar="RIG"),
+        Param("clip", "str", "import only this animation, its time 0 at the stage's start"),
+        Param("name", "name", "body prim name (default: the file name)"),
+        Param(
+            "time_codes_per_second",
+            "float",
+            f"the stage's timeCodesPerSecond for the clips' seconds (default {DEFAULT_TCPS:g})",
+        ),
+        Param("allow_outside", "bool", "let the file's buffer URIs reach outside its folder"),
+    ],
+    group="Binding",
+    description="bring a rigged glTF/GLB in as it is, in glTF's Y-up metres: every skin's "
+    "joints (non-joint nodes such as an Armature folded in, a uniform armature scale kept as "
+    "the body's transform), the skinned meshes with their JOINTS_0/WEIGHTS_0 as the body's "
+    "smooth skin, and the animations as keys at their key times (--clip NAME: that clip at "
+    "the stage's start; else all, one after another, their ranges in customLayerData "
+    f"'{CLIPS_KEY}')",
+)
+def import_rig(ctx, rig, clip, name, time_codes_per_second, allow_outside) -> Result:
+    from usd_artbody.formats.gltf.rig import SIZE_LIMITS, read_rig, write_usdskel
+    from usd_artbody.model import schema as S
+    from usd_artbody.stage.authoring import set_stage_metadata
+    from usd_artbody.stage.usdskel import import_usdskel, write_smooth_skin
+
+    if Path(rig).suffix.lower() not in (".gltf", ".glb"):
+        raise CommandError(f"import-rig reads glTF (.gltf, .glb), not {rig}")
+    if not Path(rig).is_file():
+        raise CommandError(f"{rig}: no such file")
+    if any(True for _ in ctx.stage.Traverse()):
+        raise CommandError("import-rig makes a new stage: the stage is not empty")
+    data = read_rig(rig, clip, bool(allow_outside))
+    lo, hi = SIZE_LIMITS
+    if not lo <= data.size <= hi:
+        warnings.warn(
+            f"{rig}: the model is {data.size:.3g} m across; glTF is in metres "
+            "(was it written in other units?)",
+            GltfWarning,
+            stacklevel=2,
+        )
+    tcps = float(time_codes_per_second or DEFAULT_TCPS)
+    if tcps <= 0:
+        raise CommandError("--time-codes-per-second must be positive")
+    start = 0.0
+    src = Usd.Stage.CreateInMemory()
+    write_usdskel(data, src, start=start, time_codes_per_second=tcps)
+    body_name = name or names.body_name(rig)
+    ctx.touch(Sdf.Path.absoluteRootPath)
+    ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
+    set_stage_metadata(
+        ctx.stage, up_axis="Y", meters_per_unit=1.0, time_codes_per_second=tcps, start=start
+    )
+    ctx.stage.SetFramesPerSecond(tcps)
+    imported = import_usdskel(src, ctx.stage, body_name)
+    paths = write_smooth_skin(ctx.stage, imported)
+    colors = {m.name: m.color for m in data.meshes}
+    for p in paths:
+        prim = ctx.stage.GetPrimAtPath(p)
+        src_name = prim.GetAttribute(S.SOURCE_FACESET).Get()
+        color = colors.get(src_name)
+        if color is not None:
+            UsdGeom.Gprim(prim).CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*color)]))
+    if data.ranges:
+        layer = ctx.stage.GetRootLayer()
+        custom = dict(layer.customLayerData)
+        custom[CLIPS_KEY] = {k: Gf.Vec2d(*v) for k, v in data.ranges.items()}
+        layer.customLayerData = custom
+    n_points = sum(len(m.points) for m in imported.meshes)
+    clips = ", ".join(f"{k} {a:g}..{b:g}" for k, (a, b) in data.ranges.items()) or "none"
+    return Result(
+        f"imported rig {imported.body.path}: {len(data.names)} joints, {len(paths)} skinned "
+        f"meshes ({n_points} points, the file's weights), clips: {clips} "
+        f"(glTF: Y up, metres; {tcps:g} time codes per second)",
+        {
+            "body": str(imported.body.path),
+            "joints": len(data.names),
+            "meshes": [str(p) for p in paths],
+            "clips": {k: list(v) for k, v in data.ranges.items()},
+            "time_codes_per_second": tcps,
+        },
+    )
