@@ -111,3 +111,41 @@ def import_rig(ctx, rig, clip, name, time_codes_per_second, allow_outside) -> Re
             "time_codes_per_second": tcps,
         },
     )
+
+
+@command(
+    "export-gltf",
+    "write the body as a rigged glTF (joints, skin, weights, its motion), metres and Y up",
+    [
+        Param("output", "path", "the file to write", required=True, short="-o", metavar="OUT.glb"),
+        Param(
+            "smooth",
+            "bool",
+            "rigid pieces get smooth weights from the links (as export-skel --smooth)",
+        ),
+    ],
+    group="Export",
+    description="write the body as a rigged glTF 2.0 (.glb, or .gltf with the buffer "
+    "embedded): one node per joint, a skin with inverse bind matrices, JOINTS_0/WEIGHTS_0 "
+    "from the rigid binding or the imported smooth skin, the keyed motion as one LINEAR "
+    "animation, display colours as materials; converted to glTF's metres and Y up whatever "
+    "the stage's units and up axis",
+    edits=False,
+)
+def export_gltf(ctx, output: str, smooth: bool) -> Result:
+    from usd_artbody.formats.gltf.writer import write_gltf
+    from usd_artbody.stage.usdskel import build_usdskel
+
+    if Path(output).suffix.lower() not in (".glb", ".gltf"):
+        raise CommandError(f"export-gltf writes .glb or .gltf, not {output}")
+    skel_stage = Usd.Stage.CreateInMemory()
+    build_usdskel(ctx.stage, skel_stage, smooth=bool(smooth))
+    counts = write_gltf(skel_stage, output)
+    mpu = float(UsdGeom.GetStageMetersPerUnit(ctx.stage))
+    up = "Z" if UsdGeom.GetStageUpAxis(ctx.stage) == UsdGeom.Tokens.z else "Y"
+    return Result(
+        f"exported {counts['joints']} joints, {counts['meshes']} skinned meshes and "
+        f"{counts['keys']} keys to {output} (from the stage's {up} up, {mpu:g} m/unit to glTF's "
+        "Y up, metres)",
+        {"output": str(output), **counts},
+    )

@@ -224,6 +224,9 @@ def write_usdskel(
     one after another. Fills :attr:`GltfRig.ranges` (clip name -> first, last time code).
     Returns the Skeleton's path."""
     root_path = Sdf.Path(root)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)  # glTF's convention, stated
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    stage.SetTimeCodesPerSecond(time_codes_per_second)
     UsdSkel.Root.Define(stage, root_path)
     skel = UsdSkel.Skeleton.Define(stage, root_path.AppendChild("Skel"))
     xf = UsdGeom.Xformable(skel.GetPrim())
