@@ -73,17 +73,15 @@ def import_rig(ctx, rig, clip, name, time_codes_per_second, allow_outside) -> Re
     tcps = float(time_codes_per_second or DEFAULT_TCPS)
     if tcps <= 0:
         raise CommandError("--time-codes-per-second must be positive")
-    start = 0.0
+    start = 0.0  # a new stage: its start time code
     src = Usd.Stage.CreateInMemory()
     write_usdskel(data, src, start=start, time_codes_per_second=tcps)
     body_name = name or names.body_name(rig)
     ctx.touch(Sdf.Path.absoluteRootPath)
     ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
-    set_stage_metadata(
-        ctx.stage, up_axis="Y", meters_per_unit=1.0, time_codes_per_second=tcps, start=start
-    )
-    ctx.stage.SetFramesPerSecond(tcps)
     imported = import_usdskel(src, ctx.stage, body_name)
+    set_stage_metadata(ctx.stage, up_axis="Y", meters_per_unit=1.0, time_codes_per_second=tcps)
+    ctx.stage.SetFramesPerSecond(tcps)
     paths = write_smooth_skin(ctx.stage, imported)
     colors = {m.name: m.color for m in data.meshes}
     for p in paths:

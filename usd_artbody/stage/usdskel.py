@@ -410,7 +410,12 @@ def import_usdskel(src: Usd.Stage, dst: Usd.Stage, name: str | None = None) -> I
         locals_t = np.array(
             [[_mat(m) for m in query.ComputeJointLocalTransforms(t)] for t in times]
         )
-        moving = np.ptp(locals_t[:, :, :3, 3], axis=0).max(axis=1) > 1e-6
+        rest_local = np.array(
+            [_mat(m) for m in query.ComputeJointLocalTransforms(Usd.TimeCode.Default(), True)]
+        )
+        # moving: the animated translation changes, or differs from the rest one
+        both = np.concatenate([rest_local[None, :, :3, 3], locals_t[:, :, :3, 3]])
+        moving = np.ptp(both, axis=0).max(axis=1) > 1e-6 * max(1.0, float(np.abs(both).max()))
     else:
         locals_t = np.zeros((0, n, 4, 4))
         moving = np.zeros(n, dtype=bool)
