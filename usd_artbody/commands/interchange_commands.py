@@ -80,7 +80,9 @@ def import_rig(ctx, rig, clip, name, time_codes_per_second, allow_outside) -> Re
     ctx.touch(Sdf.Path.absoluteRootPath)
     ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
     imported = import_usdskel(src, ctx.stage, body_name)
-    set_stage_metadata(ctx.stage, up_axis="Y", meters_per_unit=1.0, time_codes_per_second=tcps)
+    set_stage_metadata(  # the clips' time 0 is the stage's start
+        ctx.stage, up_axis="Y", meters_per_unit=1.0, time_codes_per_second=tcps, start=start
+    )
     ctx.stage.SetFramesPerSecond(tcps)
     paths = write_smooth_skin(ctx.stage, imported)
     colors = {m.name: m.color for m in data.meshes}

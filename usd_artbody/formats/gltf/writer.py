@@ -103,8 +103,11 @@ def gltf_document(skel_stage: Usd.Stage) -> tuple[dict[str, Any], bytes]:
     conv_inv = np.linalg.inv(conv)
     place = _mat(UsdGeom.XformCache().GetLocalToWorldTransform(skel))
     lin = place[:3, :3]
-    if np.abs(lin.T @ lin - np.eye(3)).max() > 1e-5:
-        raise StageError(f"{skel.GetPath()}: the skeleton's placement is scaled or sheared")
+    scale = float(np.cbrt(np.linalg.det(lin)))
+    if scale <= 0 or np.abs(lin.T @ lin - scale * scale * np.eye(3)).max() > 1e-5 * scale**2:
+        raise StageError(
+            f"{skel.GetPath()}: the skeleton's placement is mirrored, sheared or scaled unevenly"
+        )
 
     def to_gltf(local: np.ndarray) -> np.ndarray:
         """Joint-local matrices (n, 4, 4) to glTF: roots carry the placement and C."""
@@ -166,11 +169,16 @@ def gltf_document(skel_stage: Usd.Stage) -> tuple[dict[str, Any], bytes]:
 
 
 def _trs(m: np.ndarray) -> dict[str, list[float]]:
-    q = matrix_to_quat(m[:3, :3])  # w, x, y, z
-    return {
+    """A node's TRS; a uniform scale (the body's own, on root joints) kept as ``scale``."""
+    s = float(np.cbrt(np.linalg.det(m[:3, :3])))
+    q = matrix_to_quat(m[:3, :3] / s)  # w, x, y, z
+    out = {
         "translation": [float(v) for v in m[:3, 3]],
         "rotation": [float(q[1]), float(q[2]), float(q[3]), float(q[0])],
     }
+    if abs(s - 1.0) > 1e-9:
+        out["scale"] = [s, s, s]
+    return out
 
 
 def _mesh(
@@ -249,7 +257,8 @@ def _animation(b: _Builder, stage: Usd.Stage, query, to_gltf, n: int) -> dict[st
     seconds = (np.array(times) - start) / tcps
     local = np.array([[_mat(m) for m in query.ComputeJointLocalTransforms(t)] for t in times])
     gl = np.array([to_gltf(loc) for loc in local])
-    q = matrix_to_quat(gl[..., :3, :3])  # (T, n, 4) w x y z
+    scales = np.cbrt(np.linalg.det(gl[..., :3, :3]))[..., None, None]
+    q = matrix_to_quat(gl[..., :3, :3] / scales)  # (T, n, 4) w x y z
     q = q[..., [1, 2, 3, 0]]
     for t in range(1, len(times)):  # keep each joint on one hemisphere (shortest slerp)
         flip = np.sum(q[t] * q[t - 1], axis=1) < 0
