@@ -48,7 +48,7 @@ def test_own_skeleton_fits(cesium) -> None:
 def test_skeleton_beside_the_mesh_warns_and_strict_fails(cesium) -> None:
     _, skel, fs = cesium
     moved = copy.deepcopy(skel)
-    side = np.array([0.0, 0.3, 0.0])  # CesiumMan is 1.14 m wide (Y)
+    side = np.array([0.3, 0.0, 0.0])  # CesiumMan stands Y up, 1.14 m wide (X), as glTF says
     moved.origins = moved.origins + side
     moved.ends = moved.ends + side
     _, caught = _bind(moved, fs)
@@ -67,8 +67,8 @@ def test_arms_posed_off_the_mesh_warn(cesium) -> None:
     a = np.radians(30.0)
     for chain in (slice(5, 8), slice(8, 11)):  # the left and right arm elements
         pivot = posed.origins[chain][0].copy()
-        s = 1.0 if pivot[1] < 0 else -1.0
-        rot = np.array([[1, 0, 0], [0, np.cos(a), -s * np.sin(a)], [0, s * np.sin(a), np.cos(a)]])
+        s = 1.0 if pivot[0] < 0 else -1.0  # arms along X, Y up: turn each one down
+        rot = np.array([[np.cos(a), -s * np.sin(a), 0], [s * np.sin(a), np.cos(a), 0], [0, 0, 1]])
         posed.origins[chain] = (posed.origins[chain] - pivot) @ rot.T + pivot
         posed.ends[chain] = (posed.ends[chain] - pivot) @ rot.T + pivot
     assert all("arm" in n for n in posed.names[5:11])
