@@ -30,6 +30,8 @@ from usd_artbody.formats.mesh_file import (
     MeshFileError,
     MeshWarning,
     decode_text,
+    plain_float,
+    plain_int,
     read_mesh_file,
     stem_name,
     uniform_or_constant,
@@ -148,7 +150,7 @@ def _parse_obj(text: str, source: str) -> _ObjData:
 
     def numbers(tokens: list[str], line: int) -> list[float]:
         try:
-            return [float(t) for t in tokens[1:]]
+            return [plain_float(t) for t in tokens[1:]]
         except ValueError:
             statement = " ".join(tokens)
             raise fail(f"bad number in {statement!r}", line, in_group=False) from None
@@ -176,10 +178,10 @@ def _parse_obj(text: str, source: str) -> _ObjData:
             for corner in tokens[1:]:
                 parts = corner.split("/")
                 try:
-                    v = int(parts[0])
-                    vn = int(parts[2]) if len(parts) > 2 and parts[2] else None
-                except ValueError:
-                    raise fail(f"bad face vertex {corner!r}", line) from None
+                    v = plain_int(parts[0])
+                    vn = plain_int(parts[2]) if len(parts) > 2 and parts[2] else None
+                except ValueError as exc:
+                    raise fail(f"bad face vertex {corner[:40]!r}: {exc}", line) from None
                 if v == 0 or vn == 0:
                     raise fail(f"index 0 in face vertex {corner!r} (OBJ counts from 1)", line)
                 v = v - 1 if v > 0 else n_v + v
@@ -268,7 +270,7 @@ def _parse_mtl(path: Path) -> dict[str, tuple[float, float, float] | None]:
             kd[current] = None
         elif tokens[0] == "Kd" and current is not None:
             try:
-                values = [float(t) for t in tokens[1:]]
+                values = [plain_float(t) for t in tokens[1:]]
             except ValueError:
                 continue  # "Kd spectral file" / "Kd xyz ..." are not RGB
             if len(values) == 1:
@@ -318,9 +320,12 @@ def _obj_facesets(
     face_group = np.array(obj.face_group, dtype=np.int64)
     face_material = np.array(obj.face_material, dtype=np.int64)
 
+    # the faces of every group at once (a stable sort), not one scan of all faces per group
+    by_group = np.argsort(face_group, kind="stable")
+    bounds = np.searchsorted(face_group[by_group], np.arange(len(obj.groups) + 1))
     facesets = []
     for (obj_name, group), g in obj.groups.items():
-        faces = np.flatnonzero(face_group == g)
+        faces = by_group[bounds[g] : bounds[g + 1]]
         corners = face_corners(starts[faces], counts[faces])
         indices = corner_v[corners]
         used = np.unique(indices)

@@ -16,6 +16,8 @@ from usd_artbody.formats.mesh_file import (
     MeshFileError,
     byte_colors,
     decode_text,
+    plain_float,
+    plain_int,
     read_mesh_file,
     stem_name,
     uniform_or_constant,
@@ -71,7 +73,7 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
         number, rest = lines[1]
         cursor = 2
     try:
-        n_vertices, n_faces = int(rest[0]), int(rest[1])
+        n_vertices, n_faces = plain_int(rest[0]), plain_int(rest[1])
     except (IndexError, ValueError):
         raise fail("the counts line needs vertex, face and edge counts", number) from None
     if n_vertices < 0 or n_faces <= 0:
@@ -87,7 +89,7 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
     vertex_rows = []
     for number, tokens in lines[cursor : cursor + n_vertices]:
         try:
-            row = [float(t) for t in tokens]
+            row = [plain_float(t) for t in tokens]
         except ValueError:
             raise fail(f"bad number in vertex line {' '.join(tokens)!r}", number) from None
         if len(row) < need + (3 if has_color else 0) or not all(map(math.isfinite, row[:3])):
@@ -97,9 +99,9 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
     counts, indices, face_colors = [], [], []
     for number, tokens in lines[cursor + n_vertices : cursor + n_vertices + n_faces]:
         try:
-            k = int(tokens[0])
-            face = [int(t) for t in tokens[1 : 1 + k]]
-            extra = [float(t) for t in tokens[1 + k :]]
+            k = plain_int(tokens[0])
+            face = [plain_int(t) for t in tokens[1 : 1 + k]]
+            extra = [plain_float(t) for t in tokens[1 + k :]]
         except ValueError:
             raise fail(f"bad face line {' '.join(tokens)!r}", number) from None
         if k < 3 or len(face) != k:

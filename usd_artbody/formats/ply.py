@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usd_artbody.formats.mesh_file import (
+    INDEX_LIMIT,
     MeshFileError,
     byte_colors,
     read_mesh_file,
@@ -97,8 +98,12 @@ def _ply_header(data: bytes, source: str) -> tuple[str | None, list[_PlyElement]
                 raise fail(f"unknown PLY format {' '.join(tokens[1:])!r}")
             fmt = _PLY_FORMATS[tokens[1]]
         elif tokens[0] == "element":
-            if len(tokens) != 3 or not tokens[2].isdigit():
+            if len(tokens) != 3 or not (tokens[2].isascii() and tokens[2].isdigit()):
                 raise fail(f"bad element line {raw!r}")
+            if len(tokens[2]) > 10 or int(tokens[2]) > INDEX_LIMIT:
+                raise fail(
+                    f"element count {tokens[2][:20]} is out of range (at most {INDEX_LIMIT})"
+                )
             elements.append(_PlyElement(tokens[1], int(tokens[2])))
         elif tokens[0] == "property":
             if not elements:
@@ -121,9 +126,19 @@ def _ply_header(data: bytes, source: str) -> tuple[str | None, list[_PlyElement]
     return fmt, elements, end.end()  # type: ignore[return-value]
 
 
+_NOT_PLAIN = re.compile(rb"[_\x80-\xff]")
+"""Bytes no ASCII PLY number has, though numpy's parser takes them (``1_0`` as 10, non-ASCII
+digits)."""
+
+
 def _ply_ascii(
     body: bytes, elements: list[_PlyElement], source: str
 ) -> dict[str, dict[str, np.ndarray | list[np.ndarray]]]:
+    odd = _NOT_PLAIN.search(body)
+    if odd is not None:
+        raise MeshFileError(
+            f"not a plain ASCII number (byte {odd.group()!r})", source, f"byte {odd.start()}"
+        )
     tokens = body.decode("latin-1").split()
     pos = 0
     out: dict[str, dict[str, np.ndarray | list[np.ndarray]]] = {}
@@ -220,6 +235,9 @@ def _ply_binary(
                 ok = False
                 break
             k = int(np.frombuffer(data, dtype=cdt, count=1, offset=pos)[0])
+            if not 0 <= k <= (len(data) - pos) // p.dtype.itemsize:
+                ok = False  # a list longer than the file: the row reader says where
+                break
             sizes[p.name] = k
             fields.append((f"{p.name}__count", cdt))
             fields.append((p.name, order + p.dtype.str[1:], (k,)))

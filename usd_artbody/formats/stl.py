@@ -16,6 +16,7 @@ import numpy as np
 from usd_artbody.formats.mesh_file import (
     MeshFileError,
     decode_text,
+    plain_float,
     read_mesh_file,
     stem_name,
 )
@@ -106,7 +107,7 @@ def _ascii_stl(text: str, source: str) -> list[FaceSet]:
             state, loop = "loop", 0
         elif key == "vertex" and state == "loop":
             try:
-                xyz = [float(t) for t in tokens[1:]]
+                xyz = [plain_float(t) for t in tokens[1:]]
             except ValueError:
                 raise fail(f"bad number in {raw.strip()!r}") from None
             if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):

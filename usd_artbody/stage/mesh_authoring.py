@@ -174,6 +174,13 @@ def author_facesets(
     UsdGeom.Scope.Define(stage, parent) if not stage.GetPrimAtPath(parent) else None
     taken = [c.GetName() for c in stage.GetPrimAtPath(parent).GetChildren()]
     names = prim_names([fs.name for fs in facesets], taken)
+    # Make every new prim's spec in one change block first: defined one by one through the Usd
+    # API, each new sibling recomposes the parent's children, quadratic in the faceset count.
+    layer = stage.GetEditTarget().GetLayer()
+    with Sdf.ChangeBlock():
+        for name in names:
+            spec = Sdf.CreatePrimInLayer(layer, parent.AppendChild(name))
+            spec.specifier = Sdf.SpecifierDef
     paths = []
     for fs, name in zip(facesets, names, strict=True):
         path = parent.AppendChild(name)
