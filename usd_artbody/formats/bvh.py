@@ -55,12 +55,13 @@ from __future__ import annotations
 import itertools
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from usd_artbody.errors import InputError
+from usd_artbody.formats.numbers import MAX_COORDINATE, MAX_DEPTH, plain_float, plain_int
 from usd_artbody.formats.opener import read_input
 from usd_artbody.kinematics.rotations import euler_to_quat, quat_mul, quat_rotate
 from usd_artbody.model.skeleton_spec import SkeletonSpec
@@ -141,6 +142,9 @@ class BvhFile:
     frame_time: float
     motion: np.ndarray
     source: str = "<bvh>"
+    _cache: tuple[tuple[int, int], dict[str, int], dict[int, list[int]]] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
 
     # -- layout --------------------------------------------------------------------------------
     @property
@@ -171,14 +175,24 @@ class BvhFile:
 
     def index(self, name: str) -> int:
         """Index of the joint called *name* (KeyError when there is none)."""
-        for i, j in enumerate(self.joints):
-            if j.name == name:
-                return i
-        raise KeyError(name)
+        return self._layout()[0][name]
 
     def children(self, i: int) -> list[int]:
         """Indices of joint *i*'s children, in file order."""
-        return [k for k, j in enumerate(self.joints) if j.parent == i]
+        return list(self._layout()[1].get(i, ()))
+
+    def _layout(self) -> tuple[dict[str, int], dict[int, list[int]]]:
+        """Name -> index and parent -> children, built once per joint list (a scan of every
+        joint per look-up made a 10,000-joint file take minutes)."""
+        key = (id(self.joints), len(self.joints))
+        if self._cache is None or self._cache[0] != key:
+            names: dict[str, int] = {}
+            kids: dict[int, list[int]] = {}
+            for k, j in enumerate(self.joints):
+                names.setdefault(j.name, k)
+                kids.setdefault(j.parent, []).append(k)
+            self._cache = (key, names, kids)
+        return self._cache[1], self._cache[2]
 
     def channel(self, joint: int | str, name: str) -> np.ndarray:
         """The ``(F,)`` values of one channel of a joint (KeyError when it has none)."""
@@ -275,11 +289,13 @@ class _Tokens:
 
 def _number(tok: str, line: int, toks: _Tokens, node: str, what: str) -> float:
     try:
-        v = float(tok)
+        v = plain_float(tok)
     except ValueError:
         raise toks.fail(f"{what}: {tok!r} is not a number", line, node) from None
     if not np.isfinite(v):
         raise toks.fail(f"{what}: {tok!r} is not a finite number", line, node)
+    if abs(v) > MAX_COORDINATE:
+        raise toks.fail(f"{what}: {tok!r} is larger than {MAX_COORDINATE:g}", line, node)
     return v
 
 
@@ -316,14 +332,25 @@ def _channels(toks: _Tokens, line: int, node: str) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _joint(toks: _Tokens, joints: list[BvhJoint], parent: int, kw_line: int) -> None:
-    """Parse one ROOT/JOINT block (its keyword already read) and its children."""
+def _joint(
+    toks: _Tokens,
+    joints: list[BvhJoint],
+    parent: int,
+    kw_line: int,
+    names: set[str],
+    depth: int = 0,
+) -> None:
+    """Parse one ROOT/JOINT block (its keyword already read) and its children; *names* are
+    the joint names so far (a set: one look-up per joint, not a scan of all before it)."""
     words = toks.rest_of_line(kw_line)
     if not words:
         raise toks.fail("a joint needs a name", kw_line)
     name = " ".join(words)
-    if any(j.name == name for j in joints):
+    if depth > MAX_DEPTH:
+        raise toks.fail(f"joints nested more than {MAX_DEPTH} levels deep", kw_line, name)
+    if name in names:
         raise toks.fail(f"duplicate joint name {name!r}", kw_line, name)
+    names.add(name)
     tok, line = toks.next("'{'", name)
     if tok != "{":
         raise toks.fail(f"expected '{{' after joint {name}, got {tok!r}", line, name)
@@ -353,7 +380,7 @@ def _joint(toks: _Tokens, joints: list[BvhJoint], parent: int, kw_line: int) -> 
         elif kw == "JOINT":
             if not have_offset:
                 raise toks.fail(f"joint {name} has no OFFSET before its children", line, name)
-            _joint(toks, joints, me, line)
+            _joint(toks, joints, me, line, names, depth + 1)
         elif kw == "END":
             site, sline = toks.next("Site", name)
             if site.upper() != "SITE":
@@ -408,6 +435,7 @@ def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
     if tok.upper() != "HIERARCHY":
         raise toks.fail(f"expected HIERARCHY, got {tok!r}: not a BVH file", line)
     joints: list[BvhJoint] = []
+    names: set[str] = set()
     while True:
         item = toks.peek()
         if item is None:
@@ -422,7 +450,7 @@ def parse_bvh(text: str, source: str = "<bvh>") -> BvhFile:
                 raise toks.fail("no ROOT joint before MOTION", line)
             break
         if kw == "ROOT":
-            _joint(toks, joints, -1, line)
+            _joint(toks, joints, -1, line, names)
         elif tok in "{}":
             raise toks.fail(f"unbalanced braces: an unexpected {tok!r}", line)
         elif kw == "JOINT":
@@ -456,7 +484,7 @@ def _motion(
     if not m:
         raise fail(f"expected 'Frames: N', got {header[0][0].strip()!r}", header[0][1])
     try:
-        frames = int(m.group(1))
+        frames = plain_int(m.group(1))
     except ValueError:
         raise fail(
             f"'Frames:' needs a whole number >= 0, got {m.group(1)!r}", header[0][1]
@@ -469,7 +497,7 @@ def _motion(
     if not m:
         raise fail(f"expected 'Frame Time: SECONDS', got {header[1][0].strip()!r}", header[1][1])
     try:
-        frame_time = float(m.group(1))
+        frame_time = plain_float(m.group(1))
     except ValueError:
         frame_time = float("nan")
     if not (np.isfinite(frame_time) and frame_time > 0):
@@ -503,22 +531,26 @@ def _motion(
             line_of(frames),
         )
     tokens = list(itertools.chain.from_iterable(rows[i] for i in filled))
+    odd = next((i for i, t in enumerate(tokens) if "_" in t or not t.isascii()), None)
     try:
+        if odd is not None:
+            raise ValueError(tokens[odd])
         values = np.array(tokens, dtype=np.float64)
     except ValueError:
         for idx, tok in enumerate(tokens):
             try:
-                float(tok)
+                plain_float(tok)
             except ValueError:
                 raise fail(
                     f"frame {idx // n_chan}: {tok!r} is not a number", line_of(idx // n_chan)
                 ) from None
         raise
-    bad = np.nonzero(~np.isfinite(values))[0]
+    bad = np.nonzero(~(np.abs(values) <= MAX_COORDINATE))[0]
     if bad.size:
         idx = int(bad[0])
+        what = "not a finite number" if not np.isfinite(values[idx]) else "too large"
         raise fail(
-            f"frame {idx // n_chan}: {tokens[idx]!r} is not a finite number",
+            f"frame {idx // n_chan}: {tokens[idx]!r} is {what} (at most {MAX_COORDINATE:g})",
             line_of(idx // n_chan),
         )
     return frame_time, values.reshape(frames, n_chan)

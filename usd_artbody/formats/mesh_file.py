@@ -61,32 +61,6 @@ def decode_text(data: bytes, source: str, what: str) -> str:
         return data.decode("latin-1")
 
 
-INDEX_LIMIT = 2**31 - 1
-"""The largest count or index a reader accepts (USD's arrays hold 32-bit ints)."""
-
-
-def plain_float(token: str) -> float:
-    """*token* as a float when it is a plain ASCII number (``1``, ``-2.5e3``, ``inf``, ``nan``).
-
-    Python's ``float`` also takes ``1_0`` (as 10) and non-ASCII digits (``"\u0661"``); no mesh
-    format allows them, so they raise ``ValueError`` like any other bad number.
-    """
-    if not token.isascii() or "_" in token:
-        raise ValueError(f"not a plain number: {token!r}")
-    return float(token)
-
-
-def plain_int(token: str, limit: int = INDEX_LIMIT) -> int:
-    """*token* as an int when it is plain ASCII digits (an optional sign) of magnitude at most
-    *limit*; else ``ValueError`` (``1_0``, ``\u0661``, ``10**30`` are refused)."""
-    digits = token[1:] if token[:1] in "+-" else token
-    if not (digits.isascii() and digits.isdigit()):
-        raise ValueError("not an integer")
-    if len(digits) > 20 or int(digits) > limit:
-        raise ValueError(f"out of range (at most {limit})")
-    return int(token)
-
-
 def stem_name(source: str) -> str:
     """The name a one-mesh file gives its FaceSet: the file's stem."""
     return Path(source).stem or "mesh"

@@ -30,13 +30,12 @@ from usd_artbody.formats.mesh_file import (
     MeshFileError,
     MeshWarning,
     decode_text,
-    plain_float,
-    plain_int,
     read_mesh_file,
     stem_name,
     uniform_or_constant,
 )
 from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.numbers import plain_float, plain_int
 from usd_artbody.formats.opener import read_input
 from usd_artbody.formats.resolver import AssetFolder, OutsideFolder
 from usd_artbody.model.faceset import FaceSet, face_corners

@@ -16,12 +16,11 @@ from usd_artbody.formats.mesh_file import (
     MeshFileError,
     byte_colors,
     decode_text,
-    plain_float,
-    plain_int,
     read_mesh_file,
     stem_name,
     uniform_or_constant,
 )
+from usd_artbody.formats.numbers import plain_float, plain_int
 from usd_artbody.model.faceset import FaceSet
 
 _OFF_KEYWORD = re.compile(r"^(ST)?(C)?(N)?(4)?(n)?OFF$")

@@ -15,13 +15,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from usd_artbody.formats.mesh_file import (
-    INDEX_LIMIT,
     MeshFileError,
     byte_colors,
     read_mesh_file,
     stem_name,
     uniform_or_constant,
 )
+from usd_artbody.formats.numbers import INDEX_LIMIT
 from usd_artbody.model.faceset import FaceSet
 
 _PLY_TYPES = {

@@ -16,11 +16,11 @@ import numpy as np
 from usd_artbody.formats.mesh_file import (
     MeshFileError,
     decode_text,
-    plain_float,
     read_mesh_file,
     stem_name,
 )
 from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.numbers import plain_float
 from usd_artbody.model.faceset import FaceSet
 
 _STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
