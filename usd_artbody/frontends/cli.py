@@ -149,6 +149,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"usd-artbody {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
     parser.add_argument(
+        "--max-prims", type=int, default=None, metavar="N",
+        help="prims a USD input may compose (default 100,000; refuses reference bombs)",
+    )  # fmt: skip
+    parser.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=None,
@@ -640,11 +644,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(args) -> int:
     from usd_artbody.commands.export_commands import PICTURES_NEED, missing_matplotlib
+    from usd_artbody.formats.usd.budget import composition_budget
 
     np.set_printoptions(suppress=True)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
-        with reporting(stderr_reporter() if show else None):
+        with reporting(stderr_reporter() if show else None), composition_budget(args.max_prims):
             return (getattr(args, "handler", None) or _handler(args.command))(args)
     except ArtBodyError as exc:
         if args.verbose:

@@ -46,6 +46,7 @@ from pxr import Ar, Sdf, Tf, Usd
 from usd_artbody.errors import InputError
 from usd_artbody.formats.opener import check_regular, not_regular
 from usd_artbody.formats.resolver import AssetFolder
+from usd_artbody.formats.usd.budget import check_budget, check_composed
 
 _URI = re.compile(r"[A-Za-z][A-Za-z0-9+.-]+:")
 """A scheme (``http:``, ``file:``, ``s3:``...): resolver plugins may fetch such paths anywhere."""
@@ -99,6 +100,9 @@ def open_input_stage(
         An arc of the file, or of a layer it brings in, leads outside the file's folder.
     UsdLayerError
         A layer inside the folder that an arc brings in cannot be read.
+    CompositionBudgetError
+        The stage would compose more prims or layers than the current budget
+        (:mod:`usd_artbody.formats.usd.budget`).
     InputError (or *error*)
         The file does not exist or USD cannot read it.
     """
@@ -113,12 +117,14 @@ def open_input_stage(
     if root is None:
         raise error("USD cannot open it", source)
     layers = check_layers(root, allow_outside)
+    check_budget(root, layers)  # a reference bomb is refused before it composes
     try:
         stage = Usd.Stage.Open(root, load)
     except Tf.ErrorException as exc:
         raise error(f"USD cannot open it ({usd_error_text(exc)})", source) from None
     if stage is None:
         raise error("USD cannot open it", source)
+    check_composed(stage)
     if not allow_outside:
         _check_used(stage, folder_of(root), source)
     del layers  # the checked layers were held open so that the stage composed exactly them
