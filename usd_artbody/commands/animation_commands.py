@@ -10,6 +10,11 @@ from usd_artbody.animation.keys import extend_time_range, read_keys, write_keys
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import CommandError
 
+MAX_TIME_CODE = 1e9
+"""The largest time code ``time-range`` accepts (about a year of frames at 30 fps)."""
+MAX_FPS = 1e6
+"""The largest frame rate ``time-range --fps`` accepts."""
+
 _JOINT = Param(
     "joint",
     "joint",
@@ -102,10 +107,12 @@ def unkey(ctx, joint, time) -> Result:
     group="Animation",
 )
 def time_range(ctx, start, end, fps) -> Result:
-    if not (np.isfinite(start) and np.isfinite(end)) or end < start:
-        raise CommandError(f"time-range: need START <= END, got {start:g} {end:g}")
-    if fps is not None and not (np.isfinite(fps) and fps > 0):
-        raise CommandError(f"time-range: --fps must be > 0, got {fps:g}")
+    if not (abs(start) <= MAX_TIME_CODE and abs(end) <= MAX_TIME_CODE) or end < start:
+        raise CommandError(
+            f"time-range: need START <= END, both within ±{MAX_TIME_CODE:g}, got {start:g} {end:g}"
+        )
+    if fps is not None and not (0 < fps <= MAX_FPS):
+        raise CommandError(f"time-range: --fps must be > 0 and at most {MAX_FPS:g}, got {fps:g}")
     ctx.touch(Sdf.Path.absoluteRootPath)
     ctx.stage.SetStartTimeCode(float(start))
     ctx.stage.SetEndTimeCode(float(end))

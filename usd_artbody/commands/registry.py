@@ -261,10 +261,18 @@ def build_parser(cmd: Command, prog: str | None = None) -> argparse.ArgumentPars
     return parser
 
 
+_PARSERS: dict[tuple[int, str | None], tuple[Command, argparse.ArgumentParser]] = {}
+
+
 def parse_words(cmd: Command, words: list[str], prog: str | None = None) -> dict[str, Any]:
     """*cmd*'s params from command-line *words*: values before or after options
-    (``key J --time 10 -30``), raising CommandError on bad words."""
-    ns = build_parser(cmd, prog=prog).parse_intermixed_args(words)
+    (``key J --time 10 -30``), raising CommandError on bad words. The parser is built once
+    per command (building it took half of a script line's time)."""
+    key = (id(cmd), prog)
+    cached = _PARSERS.get(key)
+    if cached is None or cached[0] is not cmd:
+        cached = _PARSERS[key] = (cmd, build_parser(cmd, prog=prog))
+    ns = cached[1].parse_intermixed_args(words)
     return {p.name: getattr(ns, p.name) for p in cmd.params}
 
 
@@ -287,3 +295,52 @@ class _Parser(ValueParser):
 
     def error(self, message: str):  # type: ignore[override]
         raise CommandError(f"{self.prog}: {message}")
+
+
+@dataclass(frozen=True)
+class PathConfinement:
+    """Where a script, shell or usdview line may read and write files (issue 12).
+
+    A line comes from a file the user may not have written (a downloaded script), so its
+    ``path`` params (inputs such as ``import GEOMETRY`` and outputs such as ``--report``,
+    ``-o``) must lie, as real paths, in one of *roots*: the stage's folder, the script's folder
+    and the folder of the command line's ``-o``. Only the front end's own command line lifts
+    it (``allow_outside``, ``artbody run --allow-outside``); a line's own ``--allow-outside``
+    does not.
+    """
+
+    roots: tuple[str, ...]
+    allow_outside: bool = False
+
+    @classmethod
+    def of(cls, *files: str | os.PathLike[str] | None, allow_outside: bool = False):
+        """The folders holding *files* (None entries skipped), as real paths."""
+        roots = {
+            os.path.dirname(os.path.realpath(os.fspath(f)))
+            for f in files
+            if f is not None and os.fspath(f) not in ("", "-", "<stdin>", "<script>")
+        }
+        return cls(tuple(sorted(roots)), allow_outside)
+
+    def allows(self, path: str | os.PathLike[str]) -> bool:
+        """Whether *path* (as a real path) lies in one of the roots."""
+        if self.allow_outside:
+            return True
+        real = os.path.realpath(os.fspath(path))
+        return any(real == r or real.startswith(r.rstrip(os.sep) + os.sep) for r in self.roots)
+
+    def check(self, cmd: Command, params: dict[str, Any]) -> None:
+        """Raise CommandError for the first ``path`` param of *cmd* in *params* outside."""
+        for p in cmd.params:
+            value = params.get(p.name)
+            if p.kind != "path" or not isinstance(value, (str, os.PathLike)) or not value:
+                continue
+            if "\0" in os.fspath(value) or self.allows(value):
+                continue  # a NUL is refused by Editor.run in its own words
+            where = " and ".join(self.roots) or "no folder"
+            raise CommandError(
+                f"{cmd.name}: {p.label} {os.fspath(value)!r} leads outside {where} (to "
+                f"{os.path.realpath(os.fspath(value))}): script and shell lines read and write "
+                "only in the stage's and the script's folders; refused without --allow-outside "
+                "on the command line"
+            )

@@ -499,7 +499,9 @@ def cmd_run(args) -> int:
 
         session = EditSession.new(args.stage, journal=not args.no_journal)
         start = f" on a new stage ({args.stage} did not exist)"
-    results = run_script(session, text, source)
+    results = run_script(
+        session, text, source, also=(args.output,), allow_outside=args.allow_outside
+    )
     edits = [r.line for r in results if r.changed]
     if session.dirty and not (args.output or args.in_place):
         raise CommandError(

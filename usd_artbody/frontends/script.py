@@ -99,9 +99,61 @@ def strip_comment(text: str, continued: bool = False) -> str:
     return text
 
 
+_PIECE = re.compile(
+    r"""([ \t\r\n]+)|'([^']*)'|"((?:[^"\\]|\\[\s\S])*)"|\\([\s\S])|([^ \t\r\n'"\\]+)|(.)""",
+    re.DOTALL,
+)
+"""One piece of a line: spaces, a '...' word part, a "..." part, an escaped character, plain
+characters, or a quote/backslash that starts nothing (unclosed)."""
+_IN_DOUBLE = re.compile(r'\\(["\\])')
+
+
+def shell_words(text: str) -> list[str]:
+    """Split *text* into words as ``shlex.split(text, posix=True)`` does, in linear time.
+
+    ``shlex`` grows each word one character at a time (``token += ch``), so a 1 MB word took
+    26 s and a 10 MB one never ended; here a word is joined once from its pieces. Raises
+    ``ValueError`` (``No closing quotation``, ``No escaped character``) as ``shlex`` does.
+    """
+    words: list[str] = []
+    parts: list[str] = []
+    in_word = False
+    for m in _PIECE.finditer(text):
+        space, single, double, escaped, plain, stray = m.groups()
+        if space is not None:
+            if in_word:
+                words.append("".join(parts))
+                parts, in_word = [], False
+            continue
+        if stray is not None:
+            raise ValueError(_stray_error(stray, text, m.start()))
+        in_word = True
+        if single is not None:
+            parts.append(single)
+        elif double is not None:
+            parts.append(_IN_DOUBLE.sub(r"\1", double))
+        else:
+            parts.append(escaped if escaped is not None else plain)
+    if in_word:
+        words.append("".join(parts))
+    return words
+
+
+def _stray_error(stray: str, text: str, at: int) -> str:
+    """``shlex``'s words for a quote never closed or a backslash at the end of *text*."""
+    if stray == '"':  # inside "...", a backslash at the very end is an unfinished escape
+        body = _DOUBLE_BODY.match(text, at + 1)
+        if body is not None and body.end() == len(text) - 1 and text.endswith("\\"):
+            return "No escaped character"
+    return "No escaped character" if stray == "\\" else "No closing quotation"
+
+
+_DOUBLE_BODY = re.compile(r"(?:[^\"\\]|\\[\s\S])*")
+
+
 def split_words(text: str) -> list[str]:
     """The words of one line (comment removed, shell quoting); raises ValueError on bad quotes."""
-    return shlex.split(strip_comment(text), comments=False, posix=True)
+    return shell_words(strip_comment(text))
 
 
 @dataclass
@@ -122,7 +174,7 @@ def read_lines(text: str, source: str = "<script>") -> list[ScriptLine]:
     def close(parts: list[str]) -> None:
         logical = " ".join(parts).strip()
         try:
-            words = shlex.split(logical, comments=False, posix=True)
+            words = shell_words(logical)
         except ValueError as exc:
             raise ScriptError(f"{source}:line {start}: {exc}") from None
         if words:
@@ -271,13 +323,24 @@ class LineResult:
     json: bool = False
 
 
-def run_parsed(session: EditSession, parsed: ParsedLine, strict: bool = True) -> LineResult:
+def run_parsed(
+    session: EditSession,
+    parsed: ParsedLine,
+    strict: bool = True,
+    confine: registry.PathConfinement | None = None,
+) -> LineResult:
     """Run one parsed line on *session*.
 
     ``strict``: undo/redo with nothing left, and a Result that is not ok, are errors
     (scripts); else only a message (shell). ``changed``: the line edited the stage (read-only
-    and export commands do not).
+    and export commands do not). ``confine``: where the line's file params may lead (default:
+    the stage's folder, or the current folder for a stage not yet on disk); a path outside is a
+    :class:`CommandError` before the command runs.
     """
+    if not parsed.is_journal:
+        if confine is None:
+            confine = registry.PathConfinement.of(session.path or os.path.join(os.getcwd(), "_"))
+        confine.check(registry.get(parsed.name), parsed.params)
     line = format_command(parsed.name, parsed.params, parsed.count)
     if parsed.is_journal:
         step = session.undo if parsed.name == "undo" else session.redo
@@ -312,12 +375,25 @@ def run_parsed(session: EditSession, parsed: ParsedLine, strict: bool = True) ->
     )
 
 
-def run_script(session: EditSession, text: str, source: str = "<script>") -> list[LineResult]:
-    """Run a whole script on *session*; the first error raises :class:`ScriptError`."""
+def run_script(
+    session: EditSession,
+    text: str,
+    source: str = "<script>",
+    *,
+    also: tuple[str | os.PathLike[str] | None, ...] = (),
+    allow_outside: bool = False,
+) -> list[LineResult]:
+    """Run a whole script on *session*; the first error raises :class:`ScriptError`.
+
+    The lines' files (``import`` inputs, ``--report`` and export outputs) must lie in the
+    stage's folder, the script's (*source*'s) folder or the folder of a file in *also* (the
+    command line's ``-o``), unless *allow_outside* (:class:`registry.PathConfinement`).
+    """
+    confine = registry.PathConfinement.of(session.path, source, *also, allow_outside=allow_outside)
     results = []
     for sl in read_lines(text, source):
         try:
-            result = run_parsed(session, parse_words(sl.words))
+            result = run_parsed(session, parse_words(sl.words), confine=confine)
         except ArtBodyError as exc:
             raise ScriptError(f"{source}:line {sl.number}: {exc}") from exc
         result.number = sl.number

@@ -99,6 +99,8 @@ class Shell(cmd.Cmd):
             self.session = EditSession.open(path, journal=journal, allow_outside=allow_outside)
         else:
             self.session = EditSession.new(path, journal=journal)
+        # lines read and write files only in the stage's folder unless the command line allowed
+        self.confine = registry.PathConfinement.of(path, allow_outside=allow_outside)
         self.time: float | None = None
         self.lines: list[str] = []
         self.failures = 0
@@ -245,6 +247,12 @@ class Shell(cmd.Cmd):
     def _save(self, rest: list[str]) -> None:
         if len(rest) > 1:
             raise CommandError("save: takes one path at most")
+        if rest and not self.confine.allows(rest[0]):
+            where = " and ".join(self.confine.roots)
+            raise CommandError(
+                f"save: {rest[0]!r} leads outside {where}; shell lines write only in the "
+                "stage's folder; refused without --allow-outside on the command line"
+            )
         out = self.session.save(rest[0] if rest else None)
         self._say(f"saved {out}")
 
@@ -259,7 +267,7 @@ class Shell(cmd.Cmd):
             )
             if has_time and not given:
                 words = [*words, "--time", format_number(self.time)]
-        result = run_parsed(self.session, parse_words(words), strict=False)
+        result = run_parsed(self.session, parse_words(words), strict=False, confine=self.confine)
         if result.changed:
             self.lines.append(result.line)
         if result.json:
