@@ -20,6 +20,7 @@ from usd_artbody.formats.mesh_file import (
     stem_name,
 )
 from usd_artbody.formats.names import unique_names
+from usd_artbody.formats.numbers import plain_float
 from usd_artbody.model.faceset import FaceSet
 
 _STL_RECORD = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
@@ -106,7 +107,7 @@ def _ascii_stl(text: str, source: str) -> list[FaceSet]:
             state, loop = "loop", 0
         elif key == "vertex" and state == "loop":
             try:
-                xyz = [float(t) for t in tokens[1:]]
+                xyz = [plain_float(t) for t in tokens[1:]]
             except ValueError:
                 raise fail(f"bad number in {raw.strip()!r}") from None
             if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):

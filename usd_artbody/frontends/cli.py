@@ -149,6 +149,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"usd-artbody {__version__}")
     parser.add_argument("--verbose", action="store_true", help="show tracebacks on errors")
     parser.add_argument(
+        "--max-prims", type=int, default=None, metavar="N",
+        help="prims a USD input may compose (default 100,000; refuses reference bombs)",
+    )  # fmt: skip
+    parser.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=None,
@@ -512,7 +516,9 @@ def cmd_run(args) -> int:
 
         session = EditSession.new(args.stage, journal=not args.no_journal)
         start = f" on a new stage ({args.stage} did not exist)"
-    results = run_script(session, text, source)
+    results = run_script(
+        session, text, source, also=(args.output,), allow_outside=args.allow_outside
+    )
     edits = [r.line for r in results if r.changed]
     if session.dirty and not (args.output or args.in_place):
         raise CommandError(
@@ -658,11 +664,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(args) -> int:
     from usd_artbody.commands.export_commands import PICTURES_NEED, missing_matplotlib
+    from usd_artbody.formats.usd.budget import composition_budget
 
     np.set_printoptions(suppress=True)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
-        with reporting(stderr_reporter() if show else None):
+        with reporting(stderr_reporter() if show else None), composition_budget(args.max_prims):
             return (getattr(args, "handler", None) or _handler(args.command))(args)
     except ArtBodyError as exc:
         if args.verbose:
