@@ -5,7 +5,10 @@
 usdview, and registers plugin folders with ``Plug.Registry().RegisterPlugins``;
 ``pxr.Usdviewq.qt`` is usdview's Qt module (PySide6, when installed).
 :class:`UsdviewHost` opens a stage the way usdview does (edit target: the session layer) and
-loads the plugins the way usdview does (``loadPlugins``). Menus are walked by title.
+loads the plugins the way usdview does (``loadPlugins``). Menus are walked by title. The
+selection and the current frame behave as usdview's (``pxr_overlay/Usdviewq/usdviewApi.py``):
+the focus prim is the first selected, the selection is never empty, the frame is never
+``Usd.TimeCode.Default()``.
 """
 
 from __future__ import annotations
@@ -106,16 +109,25 @@ class UsdviewHost:
 
     # -- selection and time ---------------------------------------------------------------------
     def select(self, *paths: str) -> None:
-        """Select prims (the last is the focus prim, as a click after ctrl-clicks)."""
+        """Select prims as a click on the first then ctrl-clicks on the others do: in order, the
+        first is the focus prim (``usdviewApi.prim``). No paths: usdview's empty selection,
+        the pseudo-root ``/``."""
         sel = self.dataModel.selection
-        sel.clearPrims()
-        for p in paths:
-            prim = self.stage.GetPrimAtPath(p)
-            assert prim, p
-            sel.addPrim(prim)
+        with sel.batchPrimChanges:
+            sel.clearPrims()
+            for p in paths:
+                prim = self.stage.GetPrimAtPath(p)
+                assert prim, p
+                sel.addPrim(prim)
 
-    def set_frame(self, frame: float | None) -> None:
+    def set_frame(self, frame: float) -> None:
+        """Move usdview's frame slider to *frame*: only a stage that had a time range when it
+        was opened has frames to move to (usdview disables the slider on a static stage, whose
+        frame stays ``Usd.TimeCode(0.0)``)."""
         from pxr import Usd
 
-        code = Usd.TimeCode.Default() if frame is None else Usd.TimeCode(frame)
-        self.dataModel.currentFrame = code
+        time_range = self.dataModel.timeRange
+        assert time_range is not None, "usdview has no frames to move to on a static stage"
+        first, last = time_range
+        assert first <= frame <= last, (frame, time_range)
+        self.dataModel.currentFrame = Usd.TimeCode(frame)

@@ -308,16 +308,21 @@ def _add_frontends(sub) -> None:
         description="Print the folders to put on PXR_PLUGINPATH_NAME (the usdview plugin and "
         "the schema plugin, joined by the path separator) so that usdview shows the ArtBody "
         "menu: export PXR_PLUGINPATH_NAME=$(artbody usdview-plugin-path); usdview STAGE. "
-        "usdview's Python must also import usd_artbody: when it is not this Python, put the "
-        "folder printed by --pythonpath on its PYTHONPATH.",
+        "usdview's Python must also import usd_artbody and its dependencies (numpy, trimesh, "
+        "scipy, robust-laplacian; never usd-core, whose pxr has no Usdviewq): when it is not "
+        "this Python, append the folder printed by --pythonpath to its PYTHONPATH.",
     )
     g = p.add_mutually_exclusive_group()
     g.add_argument(
         "--pythonpath",
         action="store_true",
-        help="print the folder above the usd_artbody package instead (for PYTHONPATH)",
+        help="print a folder holding usd_artbody and no pxr instead (to append to PYTHONPATH): "
+        "the folder above the package, or, when that is a site-packages with usd-core's pxr, "
+        "a folder in the user cache with a link to the package",
     )
-    g.add_argument("--env", action="store_true", help="print both as sh 'export' lines, for eval")
+    g.add_argument(
+        "--env", action="store_true", help="print both as sh 'export' lines appending, for eval"
+    )
 
 
 def _check_record(args) -> None:
@@ -551,13 +556,49 @@ def cmd_shell(args) -> int:
 
 def plugin_paths() -> tuple[list[Path], Path]:
     """The folders for ``PXR_PLUGINPATH_NAME`` (usdview plugin, schema plugin) and the one for
-    ``PYTHONPATH`` (the folder above the ``usd_artbody`` package)."""
+    ``PYTHONPATH`` (:func:`usdview_python_folder`)."""
     import usd_artbody
     from usd_artbody.model import schema
 
     package = Path(usd_artbody.__file__).resolve().parent
     usdview = package / "frontends" / "usdview"
-    return [usdview, Path(schema.PLUGIN_DIR).resolve()], package.parent
+    return [usdview, Path(schema.PLUGIN_DIR).resolve()], usdview_python_folder(package)
+
+
+def usdview_python_folder(package: Path, cache: Path | None = None) -> Path:
+    """A folder that imports *package* (``usd_artbody``) and holds no ``pxr``, for usdview's
+    ``PYTHONPATH``: usdview's own ``pxr`` (with ``Usdviewq``) must not be hidden by usd-core's.
+
+    The folder above the package when it holds no ``pxr`` (a checkout, an editable install);
+    else (a site-packages beside usd-core) ``CACHE/usd-artbody/usdview-python-HASH/`` with a
+    symbolic link ``usd_artbody`` to the package (*cache*: ``$XDG_CACHE_HOME`` or ``~/.cache``;
+    HASH names the install, so two environments do not share one folder).
+    """
+    import hashlib
+
+    parent = package.parent
+    if not (parent / "pxr").exists():
+        return parent
+    if cache is None:
+        cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    digest = hashlib.sha256(str(package).encode()).hexdigest()[:12]
+    folder = cache / "usd-artbody" / f"usdview-python-{digest}"
+    link = folder / package.name
+    try:
+        if link.is_symlink() and link.resolve() == package:
+            return folder
+        folder.mkdir(parents=True, exist_ok=True)
+        if link.is_symlink() or link.exists():
+            link.unlink()
+        link.symlink_to(package, target_is_directory=True)
+    except OSError as exc:
+        raise CommandError(
+            f"usd_artbody is installed beside usd-core's pxr ({parent}), which must not go on "
+            f"usdview's PYTHONPATH, and the folder linking to it cannot be made ({folder}: "
+            f"{exc.strerror or exc}): install usd-artbody into usdview's Python instead "
+            "(pip install --no-deps usd-artbody, then numpy trimesh scipy robust-laplacian)"
+        ) from None
+    return folder
 
 
 def cmd_usdview_plugin_path(args) -> int:
@@ -568,8 +609,9 @@ def cmd_usdview_plugin_path(args) -> int:
     if args.pythonpath:
         print(python)
     elif args.env:
+        # Appended: usdview's own plugins and its pxr (on PYTHONPATH in a USD build) come first.
         for var, value in (("PXR_PLUGINPATH_NAME", plug), ("PYTHONPATH", str(python))):
-            print(f"export {var}={shlex.quote(value)}${{{var}:+:${var}}}")
+            print(f"export {var}=${{{var}:+${var}{os.pathsep}}}{shlex.quote(value)}")
     else:
         print(plug)
     return 0

@@ -8,10 +8,18 @@ result goes to the status bar, a result of several lines to the console as well.
 Imported only by the plugin container (:mod:`usd_artbody.frontends.usdview`); it needs no Qt
 itself (dialogs are :mod:`.prompt`'s).
 
-- A command asks for its parameters (:func:`.prompt.ask`), with defaults from usdview: a
-  joint parameter starts as the focus prim (``usdviewApi.prim``, else the first selected joint)
-  by ``#id``; a second joint parameter (``reparent``'s PARENT) as the other selected joint; a
-  ``time`` parameter as the current frame (``usdviewApi.frame``).
+- A command asks for its parameters (:func:`.prompt.ask`), with defaults from usdview: the
+  joint parameters start as the selected joints by ``#id``, in selection order (usdview's
+  focus prim, ``usdviewApi.prim``, is the first selected: click the joint, then ctrl-click
+  ``reparent``'s new PARENT). usdview's selection is never empty (nothing selected is the
+  pseudo-root ``/``, which is no joint). usdview's frame (``usdviewApi.frame``) is never
+  ``Usd.TimeCode.Default()`` (a static stage shows frame 0), so a ``time`` the command may
+  leave out (``pose``, ``ik``: "key at this time") starts as the frame only when the stage has
+  a time range; on a static stage it starts empty and OK edits the default (static) pose; type
+  a time to key. A ``time`` the command needs (``key``, ``unkey``) always starts as the frame.
+- After an edit that names a prim (a new body or joint) usdview selects just that prim
+  (``selection.setPrim``, one batched change: clearing then adding would leave ``['/', new]``);
+  usdview itself drops deleted prims from its selection when the stage changes.
 - Edits go to the stage's **root layer** (the asset), not usdview's session layer; they stay
   in memory until **ArtBody ▸ Save** writes the root layer to its file atomically, with the
   undo journal beside it (so ``artbody undo FILE`` works after a usdview session and usdview
@@ -204,7 +212,7 @@ class ArtBodyPlugin:
     def fields(self, api: Any, cmd: registry.Command) -> list[prompt.Field]:
         """The form of *cmd*, with defaults from usdview's selection and frame."""
         joint_params = [p for p in cmd.params if p.kind == "joint"]
-        joints = _selected_joints(api, focus_first=len(joint_params) == 1)
+        joints = _selected_joints(api)
         out = []
         for p in cmd.params:
             default = ""
@@ -214,9 +222,7 @@ class ArtBodyPlugin:
             elif p.name == "output" and cmd.name in OUTPUT_SUFFIX:
                 default = self._beside(api, OUTPUT_SUFFIX[cmd.name])
             elif p.name == "time":
-                frame = api.frame
-                if frame is not None and not frame.IsDefault():
-                    default = format_number(frame.GetValue())
+                default = _frame_default(api, required=p.required)
             elif p.kind == "bool":
                 default = "1" if p.default else ""
             elif p.default is not None:
@@ -226,21 +232,22 @@ class ArtBodyPlugin:
         return out
 
     def _select(self, api: Any, path: str | None) -> None:
-        stage = api.stage
-        focus = api.prim
-        if path and stage.GetPrimAtPath(path):
-            api.ClearPrimSelection()
-            api.AddPrimToSelection(stage.GetPrimAtPath(path))
-        elif focus is not None and not focus.IsValid():
-            api.ClearPrimSelection()
+        """Select just the prim at *path* when there is one; else only drop selected paths
+        whose prims are gone (usdview does so itself on a resync; doing it again is harmless)."""
+        selection = api.dataModel.selection
+        prim = api.stage.GetPrimAtPath(path) if path else None
+        if prim:
+            selection.setPrim(prim)  # batched: [prim], the focus prim
+        elif any(not p for p in api.selectedPrims):
+            prune = getattr(selection, "removeUnpopulatedPrims", None)
+            if prune is not None:
+                prune()
 
     def _journal(self, api: Any, verb: str) -> None:
         session = self.session(api)
         result = run_parsed(session, ParsedLine(verb), strict=False)
         self._status(api, result.message)
-        focus = api.prim
-        if focus is not None and not focus.IsValid():
-            api.ClearPrimSelection()
+        self._select(api, None)
 
     def _save(self, api: Any) -> None:
         session = self.session(api)
@@ -286,14 +293,23 @@ def _truthy(value: Any) -> bool:
     return bool(value)
 
 
-def _selected_joints(api: Any, focus_first: bool) -> list[str]:
-    """``#id`` s of the selected joints, in selection order (*focus_first*: the focus prim,
-    ``usdviewApi.prim``, first)."""
-    prims = [p for p in (api.selectedPrims or []) if p.IsValid()]
-    focus = api.prim
-    if focus is not None and focus.IsValid():
-        if focus_first or not prims:
-            prims = [focus, *(p for p in prims if p != focus)]
+def _frame_default(api: Any, required: bool) -> str:
+    """The text a ``time`` field starts with: usdview's frame when the command needs a time
+    (*required*) or the stage has a time range; else empty (a static stage's frame 0 is no
+    request to key)."""
+    frame = api.frame
+    if frame is None or frame.IsDefault():
+        return ""
+    if required or api.stage.HasAuthoredTimeCodeRange():
+        return format_number(frame.GetValue())
+    return ""
+
+
+def _selected_joints(api: Any) -> list[str]:
+    """``#id`` s of the selected joints in selection order: usdview's focus prim
+    (``usdviewApi.prim``) is the first selected path; the pseudo-root and other prims that are
+    no joints are left out, as are paths whose prims are gone."""
+    prims = [p for p in (api.selectedPrims or []) if p and p.IsValid()]
     out = []
     for prim in prims:
         if has_api(prim, S.JOINT_API):
