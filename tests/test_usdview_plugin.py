@@ -130,7 +130,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     def run(path: tuple[str, ...], values: dict, select=(), frame=None, expect="") -> str:
         if select:
             host.select(*select)
-        host.set_frame(frame)
+        if frame is not None:
+            host.set_frame(frame)
         answer(values)
         host.trigger("ArtBody", *path)
         done.add(("ArtBody", *path))
@@ -146,7 +147,9 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=[f"{ARM}/l_elbow/l_wrist"],
         expect="added joint #21",
     )
-    assert [p.GetName() for p in api.selectedPrims] == ["l_finger"]  # the new joint is selected
+    # The new joint alone is selected (setPrim: clearing then adding would leave '/' first).
+    assert [str(p) for p in api.selectedPaths] == [f"{ARM}/l_elbow/l_wrist/l_finger"]
+    assert api.prim.GetName() == "l_finger"
     run((*joints, "Rename Joint..."), {"new_name": "finger"}, expect="renamed #21")
     run((*joints, "Set Joint Properties..."), {"link_length": "0.05"}, expect="link length")
     run((*joints, "Set Root Transform..."), {"translate": "0 1 0"}, expect="root transform")
@@ -156,7 +159,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=[f"{ARM}/l_elbow/l_wrist/finger", f"{ARM}/l_elbow"],
         expect="moved #21",
     )
-    run(("Pose", "Pose Joint..."), {"values": -45}, [f"{ARM}/l_elbow"], 4, "at time 4")
+    # A static stage: usdview's frame is 0, the time field empty; a typed time keys.
+    run(("Pose", "Pose Joint..."), {"values": -45, "time": 4}, [f"{ARM}/l_elbow"], None, "at time 4")
     run(
         ("Pose", "Solve IK..."),
         {"target": [0.3, 2.3, 0.3], "root": f"{ARM}"},
@@ -164,8 +168,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         expect="ik l_wrist",
     )
     knee = "/Human/pelvis/l_hip/l_knee"
-    run(("Animation", "Set Key..."), {"values": "40"}, [knee], 8, "keyed #14 l_knee at 8")
-    run(("Animation", "Remove Key..."), {}, [knee], 8, "removed the key")
+    run(("Animation", "Set Key..."), {"values": "40", "time": 8}, [knee], expect="at 8")
+    run(("Animation", "Remove Key..."), {"time": 8}, [knee], expect="removed the key")
     run(("Animation", "Time Range..."), {"start": 0, "end": 48, "fps": 30}, expect="0..48")
     run(
         ("Animation", "Apply BVH Motion..."),
@@ -191,7 +195,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=["/Human/pelvis/spine/chest/r_clavicle/r_shoulder/r_elbow/r_wrist"],
         expect="deleted",
     )
-    assert api.selectedPrims == []  # the deleted joint is no longer selected
+    # usdview drops the deleted joint on the resync: nothing selected is the pseudo-root.
+    assert [str(p) for p in api.selectedPaths] == ["/"] and api.prim.IsPseudoRoot()
     # Nothing reached the session layer or the file yet.
     assert host.stage.GetSessionLayer().ExportToString() == "#usda 1.0\n\n"
     assert Sdf.Layer.OpenAsAnonymous(str(stage_file)).ExportToString() == "#usda 1.0\n\n"
@@ -236,38 +241,61 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
 
 
 def test_defaults_from_selection_and_frame(host_cls, answer, human_stage: Path) -> None:
-    host = host_cls(human_stage)
-
-    def form(item: tuple[str, str], *select: str, frame=None) -> dict:
+    def form(host, item: tuple[str, str], *select: str, frame=None) -> dict:
         """The fields the item's prompt gets (the prompt cancels)."""
         host.select(*select)
-        host.set_frame(frame)
+        if frame is not None:
+            host.set_frame(frame)
         seen = answer(None)
         host.trigger("ArtBody", *item)
         assert host.api.status[-1].endswith("cancelled")
         return {f.name: f for f in seen[-1][1]}
 
-    fields = form(("Pose", "Pose Joint..."), f"{ARM}/l_elbow", frame=12)
-    assert fields["joint"].default == "#7" and fields["time"].default == "12"
+    # A static stage: usdview shows frame 0 (never the default time code).
+    host = host_cls(human_stage)
+    assert host.api.frame == Usd.TimeCode(0.0) and not host.api.frame.IsDefault()
+    with pytest.raises(AssertionError, match="static stage"):
+        host.set_frame(12)  # usdview's frame slider is disabled
+    fields = form(host, ("Pose", "Pose Joint..."), f"{ARM}/l_elbow")
+    assert fields["joint"].default == "#7" and fields["time"].default == ""  # OK: default pose
     assert fields["values"].default == "" and fields["strict"].default == ""
     assert fields["joint"].required and fields["joint"].kind == "joint"
-    fields = form(("Joints", "Add Joint..."), f"{ARM}/l_elbow")
+    assert form(host, ("Pose", "Solve IK..."), f"{ARM}/l_elbow")["time"].default == ""
+    fields = form(host, ("Animation", "Set Key..."), f"{ARM}/l_elbow")
+    assert fields["time"].default == "0"  # a key needs a time: usdview's frame
+    fields = form(host, ("Joints", "Add Joint..."), f"{ARM}/l_elbow")
     assert fields["parent"].default == "#7" and fields["type"].default == "ball"
     assert fields["link_length"].default == "0" and fields["axis"].choices == ("X", "Y", "Z")
-    # Two joints: in selection order (the child, then the new parent, the focus prim).
-    fields = form(("Joints", "Reparent Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
+    # Two joints, in selection order: the first clicked is usdview's focus prim (the joint),
+    # the ctrl-clicked one the new parent.
+    fields = form(host, ("Joints", "Reparent Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
+    assert str(host.api.prim.GetPath()) == f"{ARM}/l_elbow"
     assert (fields["joint"].default, fields["parent"].default) == ("#7", "#1")
-    fields = form(("Joints", "Delete Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
-    assert fields["joint"].default == "#1"  # one joint: the focus prim
-    fields = form(("Animation", "Set Key..."), "/Human")  # not a joint, no frame
-    assert fields["joint"].default == "" and fields["time"].default == ""
-    # What the prompt leaves out keeps its default.
+    fields = form(host, ("Joints", "Delete Joint..."), "/Human/pelvis", f"{ARM}/l_elbow")
+    assert fields["joint"].default == "#1"  # one joint: the focus prim, the first selected
+    fields = form(host, ("Joints", "Delete Joint..."), "/Human", f"{ARM}/l_elbow")
+    assert fields["joint"].default == "#7"  # the focus prim is no joint: the first joint
+    fields = form(host, ("Joints", "Delete Joint..."))  # nothing selected: '/', no joint
+    assert [str(p) for p in host.api.selectedPaths] == ["/"]
+    assert fields["joint"].default == ""
+    # What the prompt leaves out keeps its default: the pose goes to the default time.
     host.select(f"{ARM}/l_elbow")
-    host.set_frame(3)
     seen = answer({"values": "-30"})
     host.trigger("ArtBody", "Pose", "Pose Joint...")
     assert seen[0][0] == "ArtBody: Pose Joint"
-    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-30 at time 3"
+    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-30"
+    orient = host.stage.GetPrimAtPath(f"{ARM}/l_elbow").GetAttribute("xformOp:orient")
+    assert orient.GetNumTimeSamples() == 0  # no key on a static asset
+    # A stage with a time range: usdview starts at its first frame; the frame is the time.
+    assert run_cli("time-range", human_stage, "10", "48", "--in-place").code == 0
+    host = host_cls(human_stage)
+    assert host.api.frame == Usd.TimeCode(10.0)
+    fields = form(host, ("Pose", "Pose Joint..."), f"{ARM}/l_elbow", frame=12)
+    assert fields["time"].default == "12"
+    assert form(host, ("Inspect", "World Positions..."), f"{ARM}/l_elbow")["time"].default == "12"
+    seen = answer({"values": "-20"})
+    host.trigger("ArtBody", "Pose", "Pose Joint...")
+    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-20 at time 12"
 
 
 def test_cancel_errors_and_no_way_to_ask(

@@ -282,7 +282,9 @@ def test_pose_typed_in_the_dialog_reaches_the_file(
         assert isinstance(joint, QtWidgets.QLineEdit) and joint.text() == "#7"  # the selection
         assert isinstance(values, QtWidgets.QLineEdit) and values.text() == ""
         assert values.placeholderText() == values.toolTip() == "one value per DOF, in DOF order"
-        assert isinstance(time, QtWidgets.QLineEdit) and time.text() == ""  # no current frame
+        # A static stage: usdview's frame is 0, not a request to key; OK poses the default.
+        assert host.api.frame == Usd.TimeCode(0.0)
+        assert isinstance(time, QtWidgets.QLineEdit) and time.text() == ""
         assert isinstance(strict, QtWidgets.QCheckBox) and not strict.isChecked()
         seen["checked"] = True
 
@@ -294,6 +296,8 @@ def test_pose_typed_in_the_dialog_reaches_the_file(
     )
     assert seen == {"checked": True}
     assert status == "ArtBody: posed #7 l_elbow: rotY=-45"
+    orient = host.stage.GetPrimAtPath(ELBOW).GetAttribute("xformOp:orient")
+    assert orient.GetNumTimeSamples() == 0  # no time sample on the static asset
     # In memory on the root layer (not usdview's session layer); the file is written by Save.
     root = host.stage.GetRootLayer()
     assert host.stage.GetSessionLayer().ExportToString() == "#usda 1.0\n\n"
@@ -309,7 +313,8 @@ def test_pose_typed_in_the_dialog_reaches_the_file(
 
 
 def test_a_key_at_the_current_frame(open_host, window, human_stage: Path) -> None:
-    host = open_host(human_stage)
+    assert run_cli("time-range", human_stage, "0", "24", "--in-place").code == 0
+    host = open_host(human_stage)  # a stage with a time range: usdview's frame is the time
     host.select("/Human/pelvis/l_hip/l_knee")
     host.set_frame(12)
 
