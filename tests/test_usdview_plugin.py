@@ -160,7 +160,7 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         expect="moved #21",
     )
     # A static stage: usdview's frame is 0, the time field empty; a typed time keys.
-    run(("Pose", "Pose Joint..."), {"values": -45, "time": 4}, [f"{ARM}/l_elbow"], None, "at time 4")
+    run(("Pose", "Pose Joint..."), {"values": -45, "time": 4}, [f"{ARM}/l_elbow"], expect="time 4")
     run(
         ("Pose", "Solve IK..."),
         {"target": [0.3, 2.3, 0.3], "root": f"{ARM}"},
@@ -380,11 +380,27 @@ def test_usdview_plugin_path() -> None:
     assert [Path(f).name for f in folders] == ["usdview", "schema_plugin"]
     assert all((Path(f) / "plugInfo.json").is_file() for f in folders)
     r = run_cli("usdview-plugin-path", "--pythonpath")
-    assert (Path(r.out.strip()) / "usd_artbody" / "__init__.py").is_file()
+    python = Path(r.out.strip())
+    assert (python / "usd_artbody" / "__init__.py").is_file()
+    assert not (Path(r.out.strip()) / "pxr").exists()  # usdview's pxr stays the one found
     r = run_cli("usdview-plugin-path", "--env")
     lines = r.out.splitlines()
     assert lines[0].startswith("export PXR_PLUGINPATH_NAME=") and folders[0] in lines[0]
     assert lines[1].startswith("export PYTHONPATH=")
+    # Appended to what is set (usdview's own plugins and pxr first), set when nothing is.
+    for before, want in (
+        ("/usdview/plugins", f"/usdview/plugins{os.pathsep}"),
+        ("", ""),
+    ):
+        env = {"PATH": os.environ["PATH"], "PXR_PLUGINPATH_NAME": before, "PYTHONPATH": before}
+        shown = subprocess.run(
+            ["sh", "-c", r.out + 'printf "%s\\n" "$PXR_PLUGINPATH_NAME" "$PYTHONPATH"'],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=60,
+        ).stdout.splitlines()
+        assert shown == [want + os.pathsep.join(folders), want + str(python)], shown
 
 
 def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.Usdviewq
@@ -397,3 +413,68 @@ def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.
     for answer, want in (("", False), ("1", True)):
         words = _words(cmd, fields, {"output": "p.png", "skeleton": answer})
         assert registry.parse_words(cmd, words)["skeleton"] is want, words
+
+
+def test_the_stand_in_selection_is_usdviews(host_cls, human_stage: Path) -> None:
+    """What OpenUSD's selectionDataModel.py and appController.py do, which the plugin relies on
+    (read from usdviewq 24.x-25.x): focus first, never empty, setPrim batched, pruning."""
+    host = host_cls(human_stage)
+    api, sel = host.api, host.dataModel.selection
+    elbow, pelvis = (
+        host.stage.GetPrimAtPath(f"{ARM}/l_elbow"),
+        host.stage.GetPrimAtPath("/Human/pelvis"),
+    )
+    assert [str(p) for p in api.selectedPaths] == ["/"] and api.prim.IsPseudoRoot()
+    api.ClearPrimSelection()  # unbatched: '/' comes straight back, then the new prim follows it
+    api.AddPrimToSelection(elbow)
+    assert [str(p) for p in api.selectedPaths] == ["/", str(elbow.GetPath())]
+    assert api.prim.IsPseudoRoot()  # the focus prim is the first path, not the last added
+    sel.setPrim(elbow)
+    assert api.selectedPrims == [elbow] and api.prim == elbow
+    sel.addPrim(pelvis)
+    sel.addPrim(elbow)  # already selected: keeps its place
+    assert api.selectedPrims == [elbow, pelvis] and api.prim == elbow
+    with sel.batchPrimChanges, pytest.raises(RuntimeError, match="while batching"):
+        sel.getPrimPaths()
+    sel.removePrim(elbow)
+    sel.removePrim(pelvis)
+    assert [str(p) for p in api.selectedPaths] == ["/"]
+    # A prim removed from the stage leaves the selection on the resync (Usd.Notice).
+    sel.setPrim(elbow)
+    sel.addPrim(pelvis)
+    host.stage.SetEditTarget(host.stage.GetRootLayer())
+    host.stage.RemovePrim(f"{ARM}/l_elbow")
+    assert api.selectedPaths == [Sdf.Path("/Human/pelvis")] and api.prim == pelvis
+    # The frame: never Usd.TimeCode.Default().
+    assert api.frame == Usd.TimeCode(0.0)
+
+
+def test_usdview_python_folder_never_holds_pxr(tmp_path: Path) -> None:
+    from usd_artbody.frontends.cli import usdview_python_folder
+
+    checkout = tmp_path / "checkout" / "usd_artbody"
+    checkout.mkdir(parents=True)
+    assert usdview_python_folder(checkout, tmp_path / "cache") == checkout.parent
+    # A site-packages beside usd-core: a folder of its own with a link to the package only.
+    site = tmp_path / "site-packages"
+    package = site / "usd_artbody"
+    (site / "pxr" / "Usd").mkdir(parents=True)
+    package.mkdir()
+    (package / "__init__.py").write_text("MARK = 7\n")
+    folder = usdview_python_folder(package, tmp_path / "cache")
+    assert folder.parent == tmp_path / "cache" / "usd-artbody" and folder != site
+    assert sorted(p.name for p in folder.iterdir()) == ["usd_artbody"]
+    assert (folder / "usd_artbody").resolve() == package.resolve()
+    assert usdview_python_folder(package, tmp_path / "cache") == folder  # again: the same
+    code = "import usd_artbody, importlib.util as u; print(usd_artbody.MARK, u.find_spec('pxr'))"
+    r = subprocess.run(
+        [sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(folder)!r}); {code}"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.stdout.split()[0] == "7", r  # imports the package through the link
+    other = tmp_path / "other" / "site-packages" / "usd_artbody"  # another environment
+    (other.parent / "pxr").mkdir(parents=True)
+    other.mkdir()
+    assert usdview_python_folder(other, tmp_path / "cache") != folder
