@@ -105,9 +105,9 @@ def _usdview(tmp: Path, host_cls) -> str:
     path = write_empty_layer(tmp / "usdview.usda")
     host = host_cls(path)
 
-    def run(item: tuple[str, str], answers: dict, select=(), frame=None) -> None:
+    # The stage opens static: usdview's frame stays 0 and cannot move, so times are typed.
+    def run(item: tuple[str, str], answers: dict, select=()) -> None:
         host.select(*select)
-        host.set_frame(frame)
         prompt.set_prompt(lambda title, fields: answers)
         try:
             host.trigger("ArtBody", *item)
@@ -131,16 +131,16 @@ def _usdview(tmp: Path, host_cls) -> str:
         {"limits": [(-20, 80)], "link_length": 0.05},
         select=[finger],
     )
-    run(("Pose", "Pose Joint..."), {"values": "15 0 0"}, ["/Human/pelvis/spine2/chest"], 4)
-    run(("Animation", "Set Key..."), {"values": [30]}, select=[finger], frame=8)
-    run(("Pose", "Pose Joint..."), {"values": "-45", "time": ""}, select=[elbow], frame=8)
+    run(("Pose", "Pose Joint..."), {"values": "15 0 0", "time": 4}, ["/Human/pelvis/spine2/chest"])
+    run(("Animation", "Set Key..."), {"values": [30], "time": 8}, select=[finger])
+    # The keys gave the stage a time range: the time starts as usdview's frame (0), cleared.
+    run(("Pose", "Pose Joint..."), {"values": "-45", "time": ""}, select=[elbow])
     run(("Joints", "Reparent Joint..."), {}, select=[finger, elbow])
     run(("Animation", "Apply BVH Motion..."), {"bvh": str(CLIP), "map": str(NAMES), "start": 20})
     run(
         ("Pose", "Solve IK..."),
-        {"target": "0.45 1.25 0.35", "key": True},
+        {"target": "0.45 1.25 0.35", "key": True, "time": 6},
         select=["/Human/pelvis/spine2/chest/r_clavicle/r_shoulder/r_elbow/r_wrist"],
-        frame=6,
     )
     run(("Joints", "Delete Joint..."), {"joint": "#12"})
     for item in ("Undo", "Undo", "Redo"):

@@ -187,8 +187,10 @@ class GuideRun:
     def _open_in_usdview(self, stage: str, folders: list[str], where: str) -> None:
         """usdview started as the block says: the ArtBody menu comes from the folders it put
         on PXR_PLUGINPATH_NAME."""
-        assert [Path(f).name for f in folders] == ["usdview", "schema_plugin"], (where, folders)
-        assert all((Path(f) / "plugInfo.json").is_file() for f in folders)
+        # Appended to what PXR_PLUGINPATH_NAME held: ours are the last two.
+        ours = folders[-2:]
+        assert [Path(f).name for f in ours] == ["usdview", "schema_plugin"], (where, folders)
+        assert all((Path(f) / "plugInfo.json").is_file() for f in ours)
         with self.in_folder():
             usdview_standin.install(folders)
             host = usdview_standin.UsdviewHost(self.folder / stage)
@@ -258,7 +260,8 @@ class GuideRun:
         body = Body.find(host.stage) if names else None
         host.select(*(str(body.joint(n).path) for n in names))
         frame = re.search(r"frame (\S+)", select)
-        host.set_frame(float(frame.group(1)) if frame else None)
+        if frame:
+            host.set_frame(float(frame.group(1)))
         seen: list = []
 
         def answer(title, fields):
