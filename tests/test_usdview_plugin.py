@@ -19,7 +19,7 @@ from pxr import Plug, Sdf, Tf, Usd
 
 from tests import usdview_standin
 from tests.helpers import DATA, REPO, run_cli, write_empty_layer, write_facesets
-from usd_artbody.commands import all_commands
+from usd_artbody.commands import all_commands, registry
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.model.body import Body
 
@@ -109,6 +109,11 @@ def test_a_second_registration_is_a_duplicate(host_cls, tmp_path: Path) -> None:
     cls().registerPlugins(reg, host.api)
     with pytest.raises(DuplicateCommandPlugin):
         cls().registerPlugins(reg, host.api)
+    # usdview's deferredImport: the module is imported at the first call, a missing one then.
+    actions = cls().deferredImport("usd_artbody.frontends.usdview.actions")
+    assert actions.display_name(registry.get("ik")) == "Solve IK..."
+    with pytest.raises(ImportError, match="Failed deferred import"):
+        cls().deferredImport("usd_artbody.no_such_module").anything()
 
 
 def _geometry(path: Path) -> Path:
@@ -404,7 +409,6 @@ def test_usdview_plugin_path() -> None:
 
 
 def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.Usdviewq
-    from usd_artbody.commands import registry
     from usd_artbody.frontends.usdview import prompt
     from usd_artbody.frontends.usdview.actions import _words
 

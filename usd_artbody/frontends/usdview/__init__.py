@@ -1,13 +1,17 @@
 """usdview's ArtBody menu: the plugin container usdview loads through ``plugInfo.json``.
 
-Set up (``artbody usdview-plugin-path`` prints the folders)::
+Supported: usdview of OpenUSD 25.05 to 25.x (its plugin API is the 24.x-25.x one; the package
+needs ``pxr`` 25.05+), Python 3.10+, PySide6 or PySide2. Set up (``artbody usdview-plugin-path``
+prints the folders; append them, keeping the plugins already there)::
 
-    export PXR_PLUGINPATH_NAME=$(artbody usdview-plugin-path)
+    eval "$(artbody usdview-plugin-path --env)"   # appends to PXR_PLUGINPATH_NAME, PYTHONPATH
     usdview human.usda
 
-usdview finds ``plugInfo.json`` here, imports this module (``usd_artbody`` must be importable by
-usdview's Python: ``artbody usdview-plugin-path --pythonpath`` prints the folder to put on
-``PYTHONPATH`` when usdview runs another Python), instantiates :class:`ArtBodyPluginContainer`,
+usdview finds ``plugInfo.json`` here, imports this module (``usd_artbody`` and its dependencies,
+numpy, trimesh, scipy and robust-laplacian, must be importable by usdview's Python, and
+usd-core's ``pxr`` must not come before usdview's: ``artbody usdview-plugin-path --pythonpath``
+prints a folder holding the package and no ``pxr``, to append to ``PYTHONPATH`` when usdview
+runs another Python; docs/dcc.md says more), instantiates :class:`ArtBodyPluginContainer`,
 calls ``registerPlugins`` (one command plugin per registry command, plus Undo, Redo, Save,
 Save As and the exports) and ``configureView`` (the **ArtBody** menu with the submenus Joints,
 Pose, Animation, Binding, Export, then Undo, Redo, Save, Save As).

@@ -13,6 +13,7 @@ sorted by name and ``Load()``-ed, containers instantiated sorted by type name (a
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -28,14 +29,43 @@ class DuplicateCommandPlugin(Exception):
         self.name = name
 
 
+class DeferredImport:
+    """A module imported when one of its callables is first called (usdview's)."""
+
+    def __init__(self, moduleName: str, packageName: str | None = None) -> None:
+        self._moduleName = moduleName
+        self._packageName = packageName
+        self._module: Any = None
+
+    def __getattr__(self, attr: str) -> Callable[..., Any]:
+        def f(*args: Any, **kwargs: Any) -> Any:
+            if self._module is None:
+                try:
+                    self._module = importlib.import_module(
+                        self._moduleName, package=self._packageName
+                    )
+                except ImportError:
+                    raise ImportError(
+                        f"Failed deferred import: module '{self._moduleName}' not found."
+                    ) from None
+            try:
+                moduleFunction = getattr(self._module, attr)
+            except AttributeError:
+                raise ImportError(
+                    f"Failed deferred import: callable object  '{attr}' from module "
+                    f"'{self._moduleName}' not found"
+                ) from None
+            return moduleFunction(*args, **kwargs)
+
+        return f
+
+
 class PluginContainer:
     """Base of plugin containers; usdview calls the two methods below."""
 
-    def deferredImport(self, moduleName: str):
-        """usdview imports a module when a command first runs; the stand-in at once."""
-        import importlib
-
-        return importlib.import_module(moduleName)
+    def deferredImport(self, moduleName: str) -> DeferredImport:
+        """A :class:`DeferredImport` of *moduleName* (relative to the container's module)."""
+        return DeferredImport(moduleName, self.__module__)
 
     def registerPlugins(self, plugRegistry: PluginRegistry, plugCtx: Any) -> None:
         raise NotImplementedError
