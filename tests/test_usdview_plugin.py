@@ -19,7 +19,7 @@ from pxr import Plug, Sdf, Tf, Usd
 
 from tests import usdview_standin
 from tests.helpers import DATA, REPO, run_cli, write_empty_layer, write_facesets
-from usd_artbody.commands import all_commands
+from usd_artbody.commands import all_commands, registry
 from usd_artbody.commands.journal_store import journal_folder
 from usd_artbody.model.body import Body
 
@@ -109,6 +109,11 @@ def test_a_second_registration_is_a_duplicate(host_cls, tmp_path: Path) -> None:
     cls().registerPlugins(reg, host.api)
     with pytest.raises(DuplicateCommandPlugin):
         cls().registerPlugins(reg, host.api)
+    # usdview's deferredImport: the module is imported at the first call, a missing one then.
+    actions = cls().deferredImport("usd_artbody.frontends.usdview.actions")
+    assert actions.display_name(registry.get("ik")) == "Solve IK..."
+    with pytest.raises(ImportError, match="Failed deferred import"):
+        cls().deferredImport("usd_artbody.no_such_module").anything()
 
 
 def _geometry(path: Path) -> Path:
@@ -130,7 +135,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     def run(path: tuple[str, ...], values: dict, select=(), frame=None, expect="") -> str:
         if select:
             host.select(*select)
-        host.set_frame(frame)
+        if frame is not None:
+            host.set_frame(frame)
         answer(values)
         host.trigger("ArtBody", *path)
         done.add(("ArtBody", *path))
@@ -146,7 +152,9 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=[f"{ARM}/l_elbow/l_wrist"],
         expect="added joint #21",
     )
-    assert [p.GetName() for p in api.selectedPrims] == ["l_finger"]  # the new joint is selected
+    # The new joint alone is selected (setPrim: clearing then adding would leave '/' first).
+    assert [str(p) for p in api.selectedPaths] == [f"{ARM}/l_elbow/l_wrist/l_finger"]
+    assert api.prim.GetName() == "l_finger"
     run((*joints, "Rename Joint..."), {"new_name": "finger"}, expect="renamed #21")
     run((*joints, "Set Joint Properties..."), {"link_length": "0.05"}, expect="link length")
     run((*joints, "Set Root Transform..."), {"translate": "0 1 0"}, expect="root transform")
@@ -156,7 +164,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=[f"{ARM}/l_elbow/l_wrist/finger", f"{ARM}/l_elbow"],
         expect="moved #21",
     )
-    run(("Pose", "Pose Joint..."), {"values": -45}, [f"{ARM}/l_elbow"], 4, "at time 4")
+    # A static stage: usdview's frame is 0, the time field empty; a typed time keys.
+    run(("Pose", "Pose Joint..."), {"values": -45, "time": 4}, [f"{ARM}/l_elbow"], expect="time 4")
     run(
         ("Pose", "Solve IK..."),
         {"target": [0.3, 2.3, 0.3], "root": f"{ARM}"},
@@ -164,8 +173,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         expect="ik l_wrist",
     )
     knee = "/Human/pelvis/l_hip/l_knee"
-    run(("Animation", "Set Key..."), {"values": "40"}, [knee], 8, "keyed #14 l_knee at 8")
-    run(("Animation", "Remove Key..."), {}, [knee], 8, "removed the key")
+    run(("Animation", "Set Key..."), {"values": "40", "time": 8}, [knee], expect="at 8")
+    run(("Animation", "Remove Key..."), {"time": 8}, [knee], expect="removed the key")
     run(("Animation", "Time Range..."), {"start": 0, "end": 48, "fps": 30}, expect="0..48")
     run(
         ("Animation", "Apply BVH Motion..."),
@@ -191,7 +200,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=["/Human/pelvis/spine/chest/r_clavicle/r_shoulder/r_elbow/r_wrist"],
         expect="deleted",
     )
-    assert api.selectedPrims == []  # the deleted joint is no longer selected
+    # usdview drops the deleted joint on the resync: nothing selected is the pseudo-root.
+    assert [str(p) for p in api.selectedPaths] == ["/"] and api.prim.IsPseudoRoot()
     # Nothing reached the session layer or the file yet.
     assert host.stage.GetSessionLayer().ExportToString() == "#usda 1.0\n\n"
     assert Sdf.Layer.OpenAsAnonymous(str(stage_file)).ExportToString() == "#usda 1.0\n\n"
@@ -236,38 +246,61 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
 
 
 def test_defaults_from_selection_and_frame(host_cls, answer, human_stage: Path) -> None:
-    host = host_cls(human_stage)
-
-    def form(item: tuple[str, str], *select: str, frame=None) -> dict:
+    def form(host, item: tuple[str, str], *select: str, frame=None) -> dict:
         """The fields the item's prompt gets (the prompt cancels)."""
         host.select(*select)
-        host.set_frame(frame)
+        if frame is not None:
+            host.set_frame(frame)
         seen = answer(None)
         host.trigger("ArtBody", *item)
         assert host.api.status[-1].endswith("cancelled")
         return {f.name: f for f in seen[-1][1]}
 
-    fields = form(("Pose", "Pose Joint..."), f"{ARM}/l_elbow", frame=12)
-    assert fields["joint"].default == "#7" and fields["time"].default == "12"
+    # A static stage: usdview shows frame 0 (never the default time code).
+    host = host_cls(human_stage)
+    assert host.api.frame == Usd.TimeCode(0.0) and not host.api.frame.IsDefault()
+    with pytest.raises(AssertionError, match="static stage"):
+        host.set_frame(12)  # usdview's frame slider is disabled
+    fields = form(host, ("Pose", "Pose Joint..."), f"{ARM}/l_elbow")
+    assert fields["joint"].default == "#7" and fields["time"].default == ""  # OK: default pose
     assert fields["values"].default == "" and fields["strict"].default == ""
     assert fields["joint"].required and fields["joint"].kind == "joint"
-    fields = form(("Joints", "Add Joint..."), f"{ARM}/l_elbow")
+    assert form(host, ("Pose", "Solve IK..."), f"{ARM}/l_elbow")["time"].default == ""
+    fields = form(host, ("Animation", "Set Key..."), f"{ARM}/l_elbow")
+    assert fields["time"].default == "0"  # a key needs a time: usdview's frame
+    fields = form(host, ("Joints", "Add Joint..."), f"{ARM}/l_elbow")
     assert fields["parent"].default == "#7" and fields["type"].default == "ball"
     assert fields["link_length"].default == "0" and fields["axis"].choices == ("X", "Y", "Z")
-    # Two joints: in selection order (the child, then the new parent, the focus prim).
-    fields = form(("Joints", "Reparent Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
+    # Two joints, in selection order: the first clicked is usdview's focus prim (the joint),
+    # the ctrl-clicked one the new parent.
+    fields = form(host, ("Joints", "Reparent Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
+    assert str(host.api.prim.GetPath()) == f"{ARM}/l_elbow"
     assert (fields["joint"].default, fields["parent"].default) == ("#7", "#1")
-    fields = form(("Joints", "Delete Joint..."), f"{ARM}/l_elbow", "/Human/pelvis")
-    assert fields["joint"].default == "#1"  # one joint: the focus prim
-    fields = form(("Animation", "Set Key..."), "/Human")  # not a joint, no frame
-    assert fields["joint"].default == "" and fields["time"].default == ""
-    # What the prompt leaves out keeps its default.
+    fields = form(host, ("Joints", "Delete Joint..."), "/Human/pelvis", f"{ARM}/l_elbow")
+    assert fields["joint"].default == "#1"  # one joint: the focus prim, the first selected
+    fields = form(host, ("Joints", "Delete Joint..."), "/Human", f"{ARM}/l_elbow")
+    assert fields["joint"].default == "#7"  # the focus prim is no joint: the first joint
+    fields = form(host, ("Joints", "Delete Joint..."))  # nothing selected: '/', no joint
+    assert [str(p) for p in host.api.selectedPaths] == ["/"]
+    assert fields["joint"].default == ""
+    # What the prompt leaves out keeps its default: the pose goes to the default time.
     host.select(f"{ARM}/l_elbow")
-    host.set_frame(3)
     seen = answer({"values": "-30"})
     host.trigger("ArtBody", "Pose", "Pose Joint...")
     assert seen[0][0] == "ArtBody: Pose Joint"
-    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-30 at time 3"
+    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-30"
+    orient = host.stage.GetPrimAtPath(f"{ARM}/l_elbow").GetAttribute("xformOp:orient")
+    assert orient.GetNumTimeSamples() == 0  # no key on a static asset
+    # A stage with a time range: usdview starts at its first frame; the frame is the time.
+    assert run_cli("time-range", human_stage, "10", "48", "--in-place").code == 0
+    host = host_cls(human_stage)
+    assert host.api.frame == Usd.TimeCode(10.0)
+    fields = form(host, ("Pose", "Pose Joint..."), f"{ARM}/l_elbow", frame=12)
+    assert fields["time"].default == "12"
+    assert form(host, ("Inspect", "World Positions..."), f"{ARM}/l_elbow")["time"].default == "12"
+    seen = answer({"values": "-20"})
+    host.trigger("ArtBody", "Pose", "Pose Joint...")
+    assert host.api.status[-1] == "ArtBody: posed #7 l_elbow: rotY=-20 at time 12"
 
 
 def test_cancel_errors_and_no_way_to_ask(
@@ -352,15 +385,30 @@ def test_usdview_plugin_path() -> None:
     assert [Path(f).name for f in folders] == ["usdview", "schema_plugin"]
     assert all((Path(f) / "plugInfo.json").is_file() for f in folders)
     r = run_cli("usdview-plugin-path", "--pythonpath")
-    assert (Path(r.out.strip()) / "usd_artbody" / "__init__.py").is_file()
+    python = Path(r.out.strip())
+    assert (python / "usd_artbody" / "__init__.py").is_file()
+    assert not (Path(r.out.strip()) / "pxr").exists()  # usdview's pxr stays the one found
     r = run_cli("usdview-plugin-path", "--env")
     lines = r.out.splitlines()
     assert lines[0].startswith("export PXR_PLUGINPATH_NAME=") and folders[0] in lines[0]
     assert lines[1].startswith("export PYTHONPATH=")
+    # Appended to what is set (usdview's own plugins and pxr first), set when nothing is.
+    for before, want in (
+        ("/usdview/plugins", f"/usdview/plugins{os.pathsep}"),
+        ("", ""),
+    ):
+        env = {"PATH": os.environ["PATH"], "PXR_PLUGINPATH_NAME": before, "PYTHONPATH": before}
+        shown = subprocess.run(
+            ["sh", "-c", r.out + 'printf "%s\\n" "$PXR_PLUGINPATH_NAME" "$PYTHONPATH"'],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=60,
+        ).stdout.splitlines()
+        assert shown == [want + os.pathsep.join(folders), want + str(python)], shown
 
 
 def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.Usdviewq
-    from usd_artbody.commands import registry
     from usd_artbody.frontends.usdview import prompt
     from usd_artbody.frontends.usdview.actions import _words
 
@@ -369,3 +417,68 @@ def test_a_flag_on_by_default_can_be_turned_off(host_cls) -> None:  # host: pxr.
     for answer, want in (("", False), ("1", True)):
         words = _words(cmd, fields, {"output": "p.png", "skeleton": answer})
         assert registry.parse_words(cmd, words)["skeleton"] is want, words
+
+
+def test_the_stand_in_selection_is_usdviews(host_cls, human_stage: Path) -> None:
+    """What OpenUSD's selectionDataModel.py and appController.py do, which the plugin relies on
+    (read from usdviewq 24.x-25.x): focus first, never empty, setPrim batched, pruning."""
+    host = host_cls(human_stage)
+    api, sel = host.api, host.dataModel.selection
+    elbow, pelvis = (
+        host.stage.GetPrimAtPath(f"{ARM}/l_elbow"),
+        host.stage.GetPrimAtPath("/Human/pelvis"),
+    )
+    assert [str(p) for p in api.selectedPaths] == ["/"] and api.prim.IsPseudoRoot()
+    api.ClearPrimSelection()  # unbatched: '/' comes straight back, then the new prim follows it
+    api.AddPrimToSelection(elbow)
+    assert [str(p) for p in api.selectedPaths] == ["/", str(elbow.GetPath())]
+    assert api.prim.IsPseudoRoot()  # the focus prim is the first path, not the last added
+    sel.setPrim(elbow)
+    assert api.selectedPrims == [elbow] and api.prim == elbow
+    sel.addPrim(pelvis)
+    sel.addPrim(elbow)  # already selected: keeps its place
+    assert api.selectedPrims == [elbow, pelvis] and api.prim == elbow
+    with sel.batchPrimChanges, pytest.raises(RuntimeError, match="while batching"):
+        sel.getPrimPaths()
+    sel.removePrim(elbow)
+    sel.removePrim(pelvis)
+    assert [str(p) for p in api.selectedPaths] == ["/"]
+    # A prim removed from the stage leaves the selection on the resync (Usd.Notice).
+    sel.setPrim(elbow)
+    sel.addPrim(pelvis)
+    host.stage.SetEditTarget(host.stage.GetRootLayer())
+    host.stage.RemovePrim(f"{ARM}/l_elbow")
+    assert api.selectedPaths == [Sdf.Path("/Human/pelvis")] and api.prim == pelvis
+    # The frame: never Usd.TimeCode.Default().
+    assert api.frame == Usd.TimeCode(0.0)
+
+
+def test_usdview_python_folder_never_holds_pxr(tmp_path: Path) -> None:
+    from usd_artbody.frontends.cli import usdview_python_folder
+
+    checkout = tmp_path / "checkout" / "usd_artbody"
+    checkout.mkdir(parents=True)
+    assert usdview_python_folder(checkout, tmp_path / "cache") == checkout.parent
+    # A site-packages beside usd-core: a folder of its own with a link to the package only.
+    site = tmp_path / "site-packages"
+    package = site / "usd_artbody"
+    (site / "pxr" / "Usd").mkdir(parents=True)
+    package.mkdir()
+    (package / "__init__.py").write_text("MARK = 7\n")
+    folder = usdview_python_folder(package, tmp_path / "cache")
+    assert folder.parent == tmp_path / "cache" / "usd-artbody" and folder != site
+    assert sorted(p.name for p in folder.iterdir()) == ["usd_artbody"]
+    assert (folder / "usd_artbody").resolve() == package.resolve()
+    assert usdview_python_folder(package, tmp_path / "cache") == folder  # again: the same
+    code = "import usd_artbody, importlib.util as u; print(usd_artbody.MARK, u.find_spec('pxr'))"
+    r = subprocess.run(
+        [sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(folder)!r}); {code}"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.stdout.split()[0] == "7", r  # imports the package through the link
+    other = tmp_path / "other" / "site-packages" / "usd_artbody"  # another environment
+    (other.parent / "pxr").mkdir(parents=True)
+    other.mkdir()
+    assert usdview_python_folder(other, tmp_path / "cache") != folder
