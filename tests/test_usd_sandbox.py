@@ -22,9 +22,13 @@ from tests.helpers import DATA, run_cli
 from usd_artbody.errors import InputError
 from usd_artbody.formats.skeleton_sources import skeleton_spec_of
 from usd_artbody.formats.table import load_geometry
-from usd_artbody.formats.usd.assets import OutsideAssetError, UsdLayerError, open_input_stage
+from usd_artbody.formats.usd.assets import (
+    OutsideAssetError,
+    UsdLayerError,
+    open_input_stage,
+    open_stage,
+)
 from usd_artbody.formats.usd.meshes import load_usd_meshes
-from usd_artbody.stage.authoring import open_stage
 
 SANDBOX = DATA / "usd_sandbox"
 INPUT = SANDBOX / "input"

@@ -129,7 +129,7 @@ def _defaulted_metadata(from_file: str, allow_outside: bool) -> str:
     """What the message says when a copied body stage stated no upAxis or metersPerUnit
     (the copy states USD's defaults: every stage written carries both)."""
     from usd_artbody.formats.skeleton_sources import unstated_metadata
-    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.formats.usd.assets import open_stage
 
     missing = unstated_metadata(open_stage(from_file, allow_outside=allow_outside))
     if not missing:
@@ -153,8 +153,8 @@ def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> R
     """new-body on a stage whose body has no joints yet (the geometry came first): the
     skeleton goes into that body, in the stage's units and up axis."""
     from usd_artbody.formats.skeleton_sources import skeleton_spec_of
+    from usd_artbody.formats.usd.assets import open_stage
     from usd_artbody.model.body_build import author_skeleton, spec_from_body
-    from usd_artbody.stage.authoring import open_stage
 
     if name and name != body.name:
         raise CommandError(
@@ -195,7 +195,7 @@ def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> R
 
 def body_name_of(path: str, allow_outside: bool = False) -> str:
     """Name of the body prim in a body stage."""
-    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.formats.usd.assets import open_stage
     from usd_artbody.stage.usdskel import find_skeleton
 
     stage = open_stage(path, allow_outside=allow_outside)

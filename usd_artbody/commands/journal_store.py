@@ -688,7 +688,7 @@ class EditSession:
         The session holds the stage's lock (:mod:`usd_artbody.stage.stage_lock`) from here to
         :meth:`close` (or until it is garbage collected, or the process ends): another
         process editing the stage waits up to *lock_timeout* seconds, then fails."""
-        from usd_artbody.stage.authoring import open_stage
+        from usd_artbody.formats.usd.assets import open_stage
 
         locked = _acquire_if_writable(Path(path), lock_timeout)
         try:

@@ -57,8 +57,9 @@ def body_on_stage(
         spec = skeleton_spec_of(ref, allow_outside)
     if spec is not None:
         return build_body(stage, spec, name)
+    from usd_artbody.formats.usd.assets import open_stage
     from usd_artbody.model.schema import BODY_ROOT_API
-    from usd_artbody.stage.authoring import has_api, open_stage
+    from usd_artbody.stage.authoring import has_api
 
     src = open_stage(ref, allow_outside=allow_outside)
     if not any(has_api(prim, BODY_ROOT_API) for prim in src.Traverse()):

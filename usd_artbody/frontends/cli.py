@@ -403,7 +403,7 @@ def _finish_edit(args, session, lines: list[str], result: registry.Result) -> in
 def cmd_read(args) -> int:
     """A read-only or export command: open STAGE, run it, print its Result (no save)."""
     from usd_artbody.commands import Editor
-    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.formats.usd.assets import open_stage
 
     cmd = registry.get(args.command)
     stage = open_stage(args.stage, allow_outside=args.allow_outside)

@@ -209,7 +209,7 @@ def export_physics(
     """Write the body of *stage_or_path* as a UsdPhysics articulation to *out_path*
     (atomically) and report what was written. Raises :class:`PhysicsExportError` (one line
     naming the file and prim) for a body a simulator would reject."""
-    from usd_artbody.stage.authoring import open_stage
+    from usd_artbody.formats.usd.assets import open_stage
 
     opts = options or PhysicsOptions()
     stage = stage_or_path if isinstance(stage_or_path, Usd.Stage) else open_stage(stage_or_path)

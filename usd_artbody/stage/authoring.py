@@ -240,14 +240,3 @@ def save_layer(layer: Sdf.Layer, path: str | os.PathLike[str]) -> Path:
     target = commit_pending(export_pending(layer, path))
     report(f"saved {target}")
     return target
-
-
-def open_stage(path: str | os.PathLike[str], *, allow_outside: bool = False) -> Usd.Stage:
-    """Open a stage for editing, with a clear error naming the file when it cannot be read.
-
-    Its sublayers, references, payloads and clips must stay inside its folder unless
-    *allow_outside* (see :mod:`usd_artbody.formats.usd.assets`).
-    """
-    from usd_artbody.formats.usd.assets import open_input_stage
-
-    return open_input_stage(path, allow_outside=allow_outside)

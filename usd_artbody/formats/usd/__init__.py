@@ -25,8 +25,9 @@ def read_skeleton(
 ) -> SkeletonSpec | None:
     """The UsdSkel Skeleton of the stage as a SkeletonSpec, or None when the stage holds a body
     (whose joints are copied as they are, not through a spec)."""
+    from usd_artbody.formats.usd.assets import open_stage
     from usd_artbody.model.schema import BODY_ROOT_API
-    from usd_artbody.stage.authoring import has_api, open_stage
+    from usd_artbody.stage.authoring import has_api
     from usd_artbody.stage.usdskel import usdskel_skeleton_spec
 
     stage = open_stage(path, allow_outside=allow_outside)

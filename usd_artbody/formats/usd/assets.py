@@ -317,3 +317,13 @@ def usd_error_text(exc: BaseException) -> str:
         if " : " in ln:
             return ln.rsplit(" : ", 1)[1].strip().strip("'")
     return lines[0] if lines else "unknown error"
+
+
+def open_stage(path: str | os.PathLike[str], *, allow_outside: bool = False) -> Usd.Stage:
+    """Open a stage for editing, with a clear error naming the file when it cannot be read.
+
+    Its sublayers, references, payloads and clips must stay inside its folder unless
+    *allow_outside*, and it must compose within the composition budget
+    (:mod:`usd_artbody.formats.usd.budget`).
+    """
+    return open_input_stage(path, allow_outside=allow_outside)
