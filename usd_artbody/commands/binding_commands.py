@@ -16,21 +16,22 @@ from pathlib import Path
 
 from pxr import Sdf, Usd, UsdGeom
 
-from usd_artbody.binding.bind import BindOptions, bind_facesets
+from usd_artbody.binding.bind import RIGID_PATHS, BindOptions, bind_facesets
 from usd_artbody.binding.preprocessing import skeleton_array
 from usd_artbody.binding.report import dumps, report_json
 from usd_artbody.binding.report import report_text as render_report
+from usd_artbody.binding.skinning import SMOOTH_METHODS
 from usd_artbody.binding.stage_writer import write_binding
 from usd_artbody.commands.geometry_commands import GEOM
 from usd_artbody.commands.registry import Param, Result, command
-from usd_artbody.errors import ArtBodyError
+from usd_artbody.errors import ArtBodyError, CommandError, ModelError
 from usd_artbody.formats.table import load_geometry
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model import schema as S
 from usd_artbody.stage.authoring import atomic_output
 from usd_artbody.stage.mesh_authoring import read_facesets
 
-_PARAMS = [
+_COMMON = [
     Param(
         "geometry",
         "path",
@@ -57,7 +58,48 @@ _PARAMS = [
     Param(
         "thickness", "float", "element box radius as a fraction of its link length", default=0.25
     ),
-    Param("keep_primitives", "bool", "keep whole Inventor primitives as implicit USD prims"),
+    Param(
+        "rigid",
+        "choice",
+        "how a faceset spanning several joints is split: auto (bone heat for a whole skin, the "
+        "paper's pipeline for parts), heat (bone heat for every such faceset) or pipeline",
+        default="auto",
+        choices=RIGID_PATHS,
+    ),
+    Param(
+        "smooth_method",
+        "choice",
+        "the weight field of the bone-heat path: heat (bone heat) or distance (inverse distance "
+        "to the deforming links)",
+        default="heat",
+        choices=SMOOTH_METHODS,
+    ),
+    Param(
+        "exclude",
+        "strs",
+        "joints that do not deform the skin (fnmatch pattern, repeatable: --exclude 'eye*' "
+        "--exclude jaw)",
+        metavar="PATTERN",
+    ),
+    Param(
+        "include",
+        "strs",
+        "joints that deform the skin even when detected or excluded (fnmatch pattern, "
+        "repeatable)",
+        metavar="PATTERN",
+    ),
+    Param(
+        "detect",
+        "bool",
+        "detect bones that do not deform the skin (eyes, jaw, face bones) and leave them out "
+        "of the weights (--no-detect: every candidate bone deforms)",
+        default=True,
+    ),
+    Param(
+        "strict",
+        "bool",
+        "a skeleton that does not fit the skin is an error, not a warning",
+    ),
     Param("report", "path", "write the binding report as JSON here", metavar="REPORT.json"),
     Param("report_text", "path", "write the binding report as text here", metavar="REPORT.txt"),
     Param(
@@ -73,30 +115,73 @@ _PARAMS = [
         "File nodes reach outside their folder",
     ),
 ]
+# bind only: how the result is written.
+_WRITE = [
+    Param("keep_primitives", "bool", "keep whole Inventor primitives as implicit USD prims"),
+    Param(
+        "smooth_skin",
+        "bool",
+        "write the facesets bound by bone heat whole under the body's SmoothSkin with their "
+        "weights (render poses them, export-skel exports them) instead of as rigid pieces",
+    ),
+]
+
+
+def _patterns(value) -> tuple[str, ...]:
+    """A repeatable pattern option as a tuple (None: none; one string: one pattern)."""
+    if value is None:
+        return ()
+    return (value,) if isinstance(value, str) else tuple(str(v) for v in value)
+
+
+def bind_options(
+    what: str,
+    mode=None,
+    calibrate=None,
+    no_calibrate=False,
+    thickness=None,
+    rigid=None,
+    smooth_method=None,
+    exclude=None,
+    include=None,
+    detect=True,
+    strict=False,
+) -> BindOptions:
+    """The :class:`BindOptions` of the commands' params (None: the default), checked."""
+    options = BindOptions(
+        mode=mode or "general",
+        calibration="none" if no_calibrate else (calibrate or "axis"),
+        thickness=0.25 if thickness is None else float(thickness),
+        rigid=rigid or "auto",
+        exclude=_patterns(exclude),
+        include=_patterns(include),
+        detect=True if detect is None else bool(detect),
+        strict=bool(strict),
+        smooth_method=smooth_method or "heat",
+    )
+    if not options.thickness > 0:
+        raise CommandError(f"{what}: --thickness must be > 0")
+    for flag, patterns in (("--exclude", options.exclude), ("--include", options.include)):
+        if any(not p.strip() for p in patterns):
+            raise CommandError(f"{what}: {flag} needs a joint name pattern, got an empty one")
+    try:
+        options.check()
+    except ModelError as exc:
+        raise CommandError(f"{what}: {exc}") from None
+    return options
 
 
 def _run(
     ctx,
     what,
     geometry,
-    mode,
-    calibrate,
-    no_calibrate,
-    thickness,
+    options: BindOptions,
     report,
     report_text_path,
     report_picture=None,
     allow_outside=False,
 ):
-    """Bind (without writing): the body, the result, the options and the Geom prims the
-    pieces replace."""
-    options = BindOptions(
-        mode=mode or "general",
-        calibration="none" if no_calibrate else (calibrate or "axis"),
-        thickness=0.25 if thickness is None else float(thickness),
-    )
-    if options.thickness <= 0:
-        raise ArtBodyError(f"{what}: --thickness must be > 0")
+    """Bind (without writing): the body, the result and the Geom prims the pieces replace."""
     facesets = load_geometry(geometry, allow_outside=bool(allow_outside)) if geometry else None
     body = ctx.body
     geom = body.path.AppendChild(GEOM)
@@ -112,7 +197,12 @@ def _run(
         replaced = [path for path, _ in found]
         facesets = [fs for _, fs in found]
     rig = Rig.from_body(body)
-    result = bind_facesets(facesets, skeleton_array(rig), options)
+    try:
+        result = bind_facesets(facesets, skeleton_array(rig), options)
+    except ModelError as exc:
+        if options.strict and "(--strict)" in str(exc):
+            raise CommandError(f"{what}: {exc}") from None
+        raise
     for path, text in (
         (report, lambda: dumps(result, options)),
         (report_text_path, lambda: render_report(result, options)),
@@ -124,7 +214,7 @@ def _run(
         from usd_artbody.stage.render import render_candidate_table
 
         render_candidate_table(result.table, report_picture)
-    return body, result, options, replaced
+    return body, result, replaced
 
 
 def imported_from(stage, geom: Sdf.Path, geometry: str) -> list[Sdf.Path]:
@@ -207,40 +297,58 @@ def _summary(result, geometry, replaced) -> str:
     )
 
 
+_OPTION_NAMES = (
+    "mode",
+    "calibrate",
+    "no_calibrate",
+    "thickness",
+    "rigid",
+    "smooth_method",
+    "exclude",
+    "include",
+    "detect",
+    "strict",
+)
+
+
+def _split(params: dict) -> tuple[dict, dict]:
+    """The params that make the BindOptions, and the rest."""
+    opts = {k: params.pop(k) for k in _OPTION_NAMES if k in params}
+    return opts, params
+
+
 @command(
     "bind",
     "bind geometry to the body's skeleton (the paper's skin-skeleton binding)",
-    [*_PARAMS[:5], *_PARAMS[5:]],
+    [*_COMMON[:11], *_WRITE, *_COMMON[11:]],
     group="Binding",
 )
 def bind(
     ctx,
-    geometry,
-    mode,
-    calibrate,
-    no_calibrate,
-    thickness,
-    keep_primitives,
-    report,
-    report_text,
-    report_picture,
+    geometry=None,
+    keep_primitives=False,
+    smooth_skin=False,
+    report=None,
+    report_text=None,
+    report_picture=None,
     allow_outside=False,
+    **params,
 ) -> Result:
-    body, result, options, replaced = _run(
-        ctx,
-        "bind",
-        geometry,
-        mode,
-        calibrate,
-        no_calibrate,
-        thickness,
-        report,
-        report_text,
-        report_picture,
-        allow_outside,
+    opts, rest = _split(params)
+    if rest:
+        raise CommandError(f"bind: unknown parameter(s) {', '.join(sorted(rest))}")
+    options = bind_options("bind", **opts)
+    body, result, replaced = _run(
+        ctx, "bind", geometry, options, report, report_text, report_picture, allow_outside
     )
     ctx.touch(body.path, deep=True)
-    paths = write_binding(ctx.stage, body, result, keep_primitives=bool(keep_primitives))
+    paths = write_binding(
+        ctx.stage,
+        body,
+        result,
+        keep_primitives=bool(keep_primitives),
+        smooth_skin=bool(smooth_skin),
+    )
     geom = body.path.AppendChild(GEOM)
     _remove(ctx, replaced, geom)
     if geometry:
@@ -262,33 +370,24 @@ def bind(
 @command(
     "bind-report",
     "run the binding without changing the stage and report it",
-    [*_PARAMS[:5], *_PARAMS[6:]],
+    _COMMON,
     group="Binding",
     edits=False,
 )
 def bind_report(
     ctx,
-    geometry,
-    mode,
-    calibrate,
-    no_calibrate,
-    thickness,
-    report,
-    report_text,
-    report_picture,
+    geometry=None,
+    report=None,
+    report_text=None,
+    report_picture=None,
     allow_outside=False,
+    **params,
 ) -> Result:
-    _, result, options, _ = _run(
-        ctx,
-        "bind-report",
-        geometry,
-        mode,
-        calibrate,
-        no_calibrate,
-        thickness,
-        report,
-        report_text,
-        report_picture,
-        allow_outside,
+    opts, rest = _split(params)
+    if rest:
+        raise CommandError(f"bind-report: unknown parameter(s) {', '.join(sorted(rest))}")
+    options = bind_options("bind-report", **opts)
+    _, result, _ = _run(
+        ctx, "bind-report", geometry, options, report, report_text, report_picture, allow_outside
     )
     return Result(render_report(result, options), report_json(result, options))

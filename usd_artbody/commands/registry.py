@@ -35,6 +35,7 @@ KINDS = (
     "float",
     "int",
     "floats",
+    "strs",
     "vec3",
     "limits",
     "choice",
@@ -48,7 +49,8 @@ class Param:
     """One parameter of a command.
 
     ``kind`` is one of: ``joint`` (a joint reference), ``name``, ``str``, ``path`` (a file),
-    ``float``, ``int``, ``floats`` (one or more), ``vec3`` (three floats), ``limits``
+    ``float``, ``int``, ``floats`` (one or more), ``strs`` (a repeatable option, one value
+    per use: ``--exclude 'eye*' --exclude jaw``), ``vec3`` (three floats), ``limits``
     (``MIN:MAX`` per DOF), ``choice`` (one of ``choices``), ``bool`` (a flag).
     """
 
@@ -203,6 +205,8 @@ def add_arguments(parser: argparse.ArgumentParser, cmd: Command) -> None:
             kw["type"] = int
         elif p.kind == "floats":
             kw.update(type=float, nargs="+" if p.required or p.positional else "*")
+        elif p.kind == "strs":
+            kw["action"] = "append"
         elif p.kind == "vec3":
             kw.update(type=float, nargs=3, metavar=("X", "Y", "Z"))
         elif p.kind == "limits":

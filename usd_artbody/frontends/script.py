@@ -224,7 +224,7 @@ def _is_default(p: registry.Param, value: Any) -> bool:
         return value is None or bool(value) == bool(p.default)
     if value is None:
         return True
-    if p.kind in ("floats", "limits") and len(value) == 0 and not p.required:
+    if p.kind in ("floats", "limits", "strs") and len(value) == 0 and not p.required:
         return True
     if p.default is None:
         return False
@@ -248,6 +248,11 @@ def format_command(name: str, params: dict[str, Any] | None = None, count: int =
             continue
         if p.kind == "bool":  # on by default: --no-FLAG turns it off
             words.append("--no-" + p.flag[2:] if p.default else p.flag)
+            continue
+        if p.kind == "strs":  # repeatable: the option once per value
+            value = params[p.name]
+            many = [value] if isinstance(value, str) else value
+            words += [f"{p.flag}={quote_word(str(v))}" for v in many]
             continue
         values = _value_words(p, params[p.name])
         if len(values) == 1 and values[0].startswith("-") and p.kind not in _NUMERIC:

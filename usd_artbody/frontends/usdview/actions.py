@@ -317,6 +317,10 @@ def _words(cmd: registry.Command, fields: list[prompt.Field], answers: dict[str,
             if _truthy(value) != bool(p.default):  # on by default: --no-FLAG turns it off
                 options.append(p.flag if _truthy(value) else "--no-" + p.flag[2:])
             continue
+        if p.kind == "strs":  # repeatable: the option once per value ("a, b" or a list)
+            many = value if isinstance(value, (list, tuple)) else str(value or "").split(",")
+            options += [f"{p.flag}={v}" for v in (str(v).strip() for v in many) if v]
+            continue
         words = _answer_words(p, value)
         if not words:
             if p.positional and p.required:  # later words would take its place: refuse
