@@ -147,11 +147,16 @@ def write_empty_layer(path: Path) -> Path:
     return path
 
 
-def write_facesets(path: Path, facesets: list[FaceSet], root: str = "/Geom") -> Path:
+def write_facesets(
+    path: Path, facesets: list[FaceSet], root: str = "/Geom", meters_per_unit: float | None = None
+) -> Path:
     """*facesets* as a plain Y-up USD stage at *path* (one Mesh each under *root*, world space),
-    through the package's faceset authoring; *root* is the default prim."""
+    through the package's faceset authoring; *root* is the default prim. *meters_per_unit*
+    (None: not authored) states the geometry's units, which binding onto it adopts."""
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    if meters_per_unit is not None:
+        UsdGeom.SetStageMetersPerUnit(stage, meters_per_unit)
     author_facesets(stage, Sdf.Path(root), facesets)
     stage.SetDefaultPrim(stage.GetPrimAtPath(root))
     stage.Save()
@@ -178,10 +183,12 @@ BOUND_HUMAN_POSES = {1: (0, 0, 0), 2: (-60, 20, 10), 3: (-120, 45, -15)}
 def write_bound_human(folder: Path) -> Path:
     """``folder/bound.usda``: human20 bound to the procedural human (left arm one faceset, so
     it splits), posed at time codes 1 (rest), 2 and 3 (:data:`BOUND_HUMAN_POSES`), its root
-    moved and turned; the geometry it was bound from is ``folder/geo.usda``."""
+    moved and turned; the geometry it was bound from is ``folder/geo.usda``. The geometry is in
+    centimetres and says so (metersPerUnit 0.01), so the bound stage is in centimetres too."""
     geo = write_facesets(
         folder / "geo.usda",
         procedural_human(merge={"l_arm": ["l_upper_arm", "l_forearm", "l_hand"]}),
+        meters_per_unit=0.01,
     )
     path = folder / "bound.usda"
     ed = new_human(path)

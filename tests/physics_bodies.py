@@ -77,9 +77,8 @@ def write_template(folder: Path, template: str) -> Path:
     ed = Editor(stage)
     ed.run("new-body", template=template)
     if template == "human20":
+        # The mannequin is in centimetres and says so: binding adopts its metersPerUnit.
         ed.run("bind", geometry=str(write_mannequin(folder)))
-        # The mannequin is in centimetres and binding calibrates the joints onto it.
-        UsdGeom.SetStageMetersPerUnit(stage, 0.01)
     path = folder / f"{template}.usda"
     layer.Export(str(path))
     return path

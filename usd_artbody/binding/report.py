@@ -26,6 +26,7 @@ def report_json(result: BindResult, options: BindOptions) -> dict:
             "include": list(options.include),
             "detect": options.detect,
             "strict": options.strict,
+            "smoothMethod": options.smooth_method,
         },
         "fit": result.fit,
         "paths": result.paths,

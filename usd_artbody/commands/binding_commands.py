@@ -84,8 +84,7 @@ _COMMON = [
     Param(
         "include",
         "strs",
-        "joints that deform the skin even when detected or excluded (fnmatch pattern, "
-        "repeatable)",
+        "joints that deform the skin even when detected or excluded (fnmatch pattern, repeatable)",
         metavar="PATTERN",
     ),
     Param(

@@ -139,9 +139,16 @@ def missing_matplotlib(exc: ModuleNotFoundError) -> bool:
         Param(
             "color_by",
             "choice",
-            "colour faces by joint, faceset or display colour",
+            "colour faces by joint, faceset or display colour, or paint one joint's smooth-skin "
+            "weights as a heat map (weights, with --joint)",
             default="joint",
-            choices=("joint", "faceset", "display"),
+            choices=("joint", "faceset", "display", "weights"),
+        ),
+        Param(
+            "joint",
+            "joint",
+            "with --color-by weights: the joint whose weights are painted (blue 0 .. red 1)",
+            metavar="JOINT",
         ),
         Param("skeleton", "bool", "draw joints and links over the geometry", default=True),
         Param(
@@ -167,11 +174,17 @@ def render(
     skeleton: bool,
     view: str,
     size: int,
+    joint: str | None = None,
 ) -> Result:
     from usd_artbody.stage.render import render as draw
 
     if frames is not None and time is not None:
         raise CommandError("render: give --time or --frames, not both")
+    if color_by == "weights" and not joint:
+        raise CommandError("render: --color-by weights needs --joint JOINT (whose weights)")
+    if joint and color_by != "weights":
+        raise CommandError("render: --joint goes with --color-by weights")
+    joint_name = ctx.body.joint(joint).name if joint else None
     span = frame_range(frames) if frames is not None else None
     try:
         out = draw(
@@ -183,6 +196,7 @@ def render(
             color_by=color_by or "joint",
             skeleton=True if skeleton is None else bool(skeleton),
             size=640 if size is None else int(size),
+            joint=joint_name,
         )
     except ModuleNotFoundError as exc:
         if missing_matplotlib(exc):
