@@ -338,3 +338,60 @@ def test_messages_name_flags_not_keywords(tmp_path: Path) -> None:
     assert "--allow-outside" in r.err and "allow_outside" not in r.err, r
     r = run_cli("import", model, "-o", tmp_path / "m.usda", "--allow-outside")
     assert r.code == 0, r
+
+
+def _hold_lock(stage: Path) -> subprocess.Popen:
+    """Another process holding *stage*'s lock until its stdin closes."""
+    code = (
+        "import sys; from usd_artbody.stage import stage_lock; "
+        f"stage_lock.acquire({str(stage)!r}); print('held', flush=True); sys.stdin.read()"
+    )
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    p = subprocess.Popen(
+        [sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env
+    )
+    assert p.stdout is not None and p.stdout.readline().strip() == b"held"
+    return p
+
+
+def test_lock_timeout_option(human_stage: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--lock-timeout SECONDS is how long an edit waits for another process's lock; it wins
+    over ARTBODY_LOCK_TIMEOUT and leaves it as it was."""
+    import time
+
+    monkeypatch.setenv("ARTBODY_LOCK_TIMEOUT", "60")
+    before = human_stage.read_bytes()
+    holder = _hold_lock(human_stage)
+    try:
+        t0 = time.perf_counter()
+        r = run_cli("--lock-timeout", "0.4", "pose", human_stage, "l_knee", "5", "--in-place")
+        waited = time.perf_counter() - t0
+    finally:
+        holder.communicate(b"", timeout=30)
+    assert r.code == 1 and r.err.count("\n") == 1 and "being edited" in r.err, r
+    assert 0.4 <= waited < 20, waited
+    assert human_stage.read_bytes() == before
+    assert os.environ["ARTBODY_LOCK_TIMEOUT"] == "60"
+    # Released: the same edit goes through.
+    assert run_cli("--lock-timeout", "0", "pose", human_stage, "l_knee", "5", "--in-place").code == 0
+    r = run_cli("--lock-timeout", "soon", "info", human_stage)
+    assert r.code == 2 and r.err.count("\n") == 1 and "soon" in r.err, r
+
+
+def test_warnings_after_a_save_are_one_line_each(
+    human_stage: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A journal that could not be completed after the stage was written: the save succeeds
+    and the CLI prints the session's warning as one 'artbody: warning:' line."""
+    from usd_artbody.commands import journal_store
+
+    def fail(self) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(journal_store.PreparedJournal, "finish", fail)
+    out = tmp_path / "posed.usda"
+    r = run_cli("pose", human_stage, "l_knee", "5", "-o", out)
+    assert r.code == 0 and out.is_file(), r
+    lines = r.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("artbody: warning: "), r
+    assert "No space left" in lines[0] and "next edit" in lines[0]

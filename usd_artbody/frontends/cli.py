@@ -26,11 +26,12 @@ append the script line that reproduces the edit (``artbody run`` replays such sc
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -154,6 +155,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="one line per finished step on stderr for work that takes over a second "
         "(default: when stderr is a terminal)",
+    )
+    parser.add_argument(
+        "--lock-timeout",
+        type=_seconds,
+        default=None,
+        metavar="SECONDS",
+        help="how long to wait for another process editing the same stage (default: "
+        "$ARTBODY_LOCK_TIMEOUT, else 10)",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -320,6 +329,46 @@ def _add_frontends(sub) -> None:
     g.add_argument("--env", action="store_true", help="print both as sh 'export' lines, for eval")
 
 
+def _seconds(text: str) -> float:
+    """A ``--lock-timeout``: a finite number of seconds >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not (value >= 0 and value != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}: give a finite number of seconds >= 0")
+    return value
+
+
+@contextlib.contextmanager
+def _lock_timeout(seconds: float | None) -> Iterator[None]:
+    """``--lock-timeout`` for this run: every stage lock taken (opening STAGE, saving OUT)
+    waits *seconds*. The lock module reads ``ARTBODY_LOCK_TIMEOUT``; it is set for the run and
+    restored after (None: unchanged)."""
+    from usd_artbody.stage.stage_lock import TIMEOUT_ENV
+
+    if seconds is None:
+        yield
+        return
+    old = os.environ.get(TIMEOUT_ENV)
+    os.environ[TIMEOUT_ENV] = repr(seconds)
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(TIMEOUT_ENV, None)
+        else:
+            os.environ[TIMEOUT_ENV] = old
+
+
+def _print_warnings(session, start: int = 0) -> int:
+    """Print the session's warnings from *start* on, one ``artbody: warning:`` line each;
+    returns how many there are now (the next *start*)."""
+    for w in session.warnings[start:]:
+        print(f"artbody: warning: {user_text(' '.join(str(w).split()))}", file=sys.stderr)
+    return len(session.warnings)
+
+
 def _check_record(args) -> None:
     """Refuse a --record SCRIPT whose folder does not exist, before editing anything."""
     from usd_artbody.errors import InputError
@@ -340,18 +389,24 @@ def _open_session(args):
     from usd_artbody.commands.journal_store import EditSession
 
     session = EditSession.open(
-        args.stage, journal=not args.no_journal, allow_outside=args.allow_outside
+        args.stage,
+        journal=not args.no_journal,
+        allow_outside=args.allow_outside,
+        lock_timeout=args.lock_timeout,
     )
-    for w in session.warnings:
-        print(f"artbody {args.command}: warning: {w}", file=sys.stderr)
+    args.warned = _print_warnings(session)
     return session
 
 
 def _save(session, args) -> Path:
-    """Write the edited stage to -o OUT or back to STAGE (--in-place, with STAGE.bak)."""
-    if args.in_place:
-        return session.save(Path(args.stage), backup=not args.no_backup)
-    return session.save(args.output)
+    """Write the edited stage to -o OUT or back to STAGE (--in-place, with STAGE.bak), then
+    print the warnings the save added (a journal left to complete on the next edit)."""
+    if getattr(args, "in_place", False):
+        out = session.save(Path(args.stage), backup=not args.no_backup)
+    else:
+        out = session.save(args.output)
+    args.warned = _print_warnings(session, getattr(args, "warned", 0))
+    return out
 
 
 def _params(args, cmd: registry.Command) -> dict[str, Any]:
@@ -368,7 +423,7 @@ def _finish_edit(args, session, lines: list[str], result: registry.Result) -> in
         _print_json(result)
     if not result.ok:
         raise CommandError(f"{result.message}; nothing written")
-    out = _save(session, args) if hasattr(args, "in_place") else session.save(args.output)
+    out = _save(session, args)
     _record(args, lines)
     if not args.json:
         print(f"{out}: {result.message}")
@@ -518,7 +573,9 @@ def cmd_journal(args) -> int:
     from usd_artbody.frontends.script import ParsedLine, run_parsed
 
     _check_record(args)
-    session = EditSession.open(args.stage, strict=True, allow_outside=args.allow_outside)
+    session = EditSession.open(
+        args.stage, strict=True, allow_outside=args.allow_outside, lock_timeout=args.lock_timeout
+    )
     if session.store is None or not session.store.exists():
         raise CommandError(
             f"{args.stage}: no undo journal beside it ({Path(args.stage).name}.artbody-journal/"
@@ -535,7 +592,7 @@ def cmd_journal(args) -> int:
         raise CommandError(f"{args.command}: --steps must be >= 1, got {args.steps}")
     parsed = ParsedLine(args.command, count=args.steps)
     res = run_parsed(session, parsed)
-    out = session.save(args.output)
+    out = _save(session, args)
     _record(args, [res.line])
     left = f"{len(journal.undo_stack)} to undo, {len(journal.redo_stack)} to redo"
     print(f"{out}: {res.message} ({left})")
@@ -644,7 +701,7 @@ def _main(args) -> int:
     np.set_printoptions(suppress=True)
     show = args.progress if args.progress is not None else sys.stderr.isatty()
     try:
-        with reporting(stderr_reporter() if show else None):
+        with reporting(stderr_reporter() if show else None), _lock_timeout(args.lock_timeout):
             return (getattr(args, "handler", None) or _handler(args.command))(args)
     except ArtBodyError as exc:
         if args.verbose:
