@@ -373,7 +373,9 @@ def test_lock_timeout_option(human_stage: Path, monkeypatch: pytest.MonkeyPatch)
     assert human_stage.read_bytes() == before
     assert os.environ["ARTBODY_LOCK_TIMEOUT"] == "60"
     # Released: the same edit goes through.
-    assert run_cli("--lock-timeout", "0", "pose", human_stage, "l_knee", "5", "--in-place").code == 0
+    assert (
+        run_cli("--lock-timeout", "0", "pose", human_stage, "l_knee", "5", "--in-place").code == 0
+    )
     r = run_cli("--lock-timeout", "soon", "info", human_stage)
     assert r.code == 2 and r.err.count("\n") == 1 and "soon" in r.err, r
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdGeom, UsdSkel
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel
 
 from tests.helpers import run_cli, write_bound_human
 from usd_artbody.commands import Editor
@@ -282,3 +282,102 @@ def test_bake_skinning_reproduces_kept_primitives(bound_cubeman: Path, tmp_path:
             assert np.abs(have - want).max() <= 1e-5 * scale, (prim.GetName(), t, have, want)
             (fs,) = read_prim_facesets(xform, prim, t)
             assert np.abs(pts - fs.points).max() <= 1e-5 * scale, (prim.GetName(), t)
+
+
+@pytest.fixture
+def one_mesh_arm(tmp_path: Path) -> Path:
+    """The 7-DOF arm (tests.helpers.ARM7) whose skin is ONE closed tube from the shoulder to the
+    hand's tip, under the shoulder joint; at rest at time 1, posed at 2 and 3."""
+    from tests.helpers import ARM7
+    from usd_artbody.kinematics.rig import Rig
+    from usd_artbody.model.body_build import build_body
+    from usd_artbody.model.skeleton_spec import from_json
+    from usd_artbody.templates.sample_data import capsule
+
+    path = tmp_path / "arm.usda"
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    body = build_body(stage, from_json(ARM7))
+    rig = Rig.from_body(body)
+    pts, polys = capsule((0, 0, 0), (0.75, 0, 0), 0.07, 0.04, around=12, along=40)
+    local = np.linalg.inv(rig.fk(rig.rest_dofs(), space="body")[0])
+    pts = np.asarray(pts, float) @ local[:3, :3].T + local[:3, 3]
+    mesh = UsdGeom.Mesh.Define(stage, Sdf.Path(rig.paths[0]).AppendChild("skin"))
+    mesh.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in pts])
+    mesh.CreateFaceVertexCountsAttr([len(f) for f in polys])
+    mesh.CreateFaceVertexIndicesAttr([int(i) for f in polys for i in f])
+    ed = Editor(stage)
+    names = list(rig.names)
+    for t, (a, b, c) in {1: (0, 0, 0), 2: (30, 50, 20), 3: (-20, 80, -30)}.items():
+        ed.run("pose", joint=names[0], values=[0, a, c], time=t)
+        ed.run("pose", joint=names[1], values=[b], time=t)
+        ed.run("pose", joint=names[2], values=[c, 0], time=t)
+    stage.SetStartTimeCode(1)
+    stage.SetEndTimeCode(3)
+    stage.Save()
+    return path
+
+
+def test_smooth_export_of_one_mesh_skin_is_bone_heat(one_mesh_arm: Path, tmp_path: Path) -> None:
+    """A skin of one mesh gets bone-heat weights over its triangles (every joint a bone): the
+    exported weights are bone heat computed here on the exported points, they blend across
+    the elbow, and Pixar's BakeSkinning of them equals our linear blend skinning."""
+    from usd_artbody.binding.bone_heat import bone_heat
+    from usd_artbody.binding.skinning import lbs_numpy, skinning_matrices
+    from usd_artbody.kinematics.rig import Rig, read_local
+    from usd_artbody.model.body import Body
+    from usd_artbody.model.faceset import fan_triangles
+
+    out = tmp_path / "smooth.usda"
+    r = run_cli("export-skel", one_mesh_arm, "-o", out, "--smooth")
+    assert r.code == 0, r
+    stage = Usd.Stage.Open(str(out))
+    assert validate(stage) == []
+    meshes = [p for p in stage.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert len(meshes) == 1
+    prim = meshes[0]
+    b = UsdSkel.BindingAPI(prim)
+    k = b.GetJointIndicesPrimvar().GetElementSize()
+    m = UsdGeom.Mesh(prim)
+    rest = np.array(m.GetPointsAttr().Get(), dtype=np.float64)
+    ji = np.array(b.GetJointIndicesPrimvar().Get()).reshape(-1, k)
+    jw = np.array(b.GetJointWeightsPrimvar().Get(), dtype=np.float64).reshape(-1, k)
+    np.testing.assert_allclose(jw.sum(axis=1), 1.0, atol=1e-5)
+    src = Usd.Stage.Open(str(one_mesh_arm))
+    body = Body.find(src)
+    rig = Rig.from_body(body)
+    bind = rig.fk(rig.rest_dofs(), space="body")
+    o, e = rig.link_points(bind)
+    tris = fan_triangles(
+        np.array(m.GetFaceVertexCountsAttr().Get()), np.array(m.GetFaceVertexIndicesAttr().Get())
+    )
+    # The reference from the source mesh's points in body space (the export's float32 points
+    # differ in the last bits, and heat weights follow them).
+    skin_src = UsdGeom.Mesh(src.GetPrimAtPath(Sdf.Path(rig.paths[0]).AppendChild("skin")))
+    src_pts = np.array(skin_src.GetPointsAttr().Get(), dtype=np.float64)
+    src_pts = src_pts @ bind[0][:3, :3].T + bind[0][:3, 3]
+    np.testing.assert_allclose(src_pts, rest, atol=1e-6)
+    ref = bone_heat(src_pts, tris, o, e, influences=4, parents=np.asarray(rig.parents))
+    dense = np.zeros((len(rest), rig.count))
+    np.add.at(dense, (np.arange(len(rest))[:, None], ji), jw)
+    want = np.zeros_like(dense)
+    np.add.at(want, (np.arange(len(rest))[:, None], ref.indices), ref.weights)
+    np.testing.assert_allclose(dense, want, atol=1e-5)
+    elbow = rig.names.index(rig.names[1])
+    blended = (dense[:, 0] > 0.05) & (dense[:, elbow] > 0.05)
+    assert blended.sum() >= 12  # at least a ring of the tube blends shoulder and elbow
+    baked = tmp_path / "baked.usda"
+    shutil.copy(out, baked)
+    b_stage = Usd.Stage.Open(str(baked))
+    assert UsdSkel.BakeSkinning(UsdSkel.Root(b_stage.GetDefaultPrim()), Gf.Interval(1, 3))
+    moved = 0
+    for t in (1.0, 2.0, 3.0):
+        rig_t = Rig.from_body(body, t)
+        q, tr = read_local(body, rig_t, t)
+        skin = skinning_matrices(rig_t.world_matrices(q, tr, space="body"), bind)
+        ours = lbs_numpy(rest, ji, jw, skin)
+        ours = ours @ rig_t.root_matrix[:3, :3].T + rig_t.root_matrix[:3, 3]
+        got = _xform_world_points(b_stage, t)[prim.GetName()]
+        assert np.abs(ours - got).max() <= 1e-5, t
+        moved += int(np.abs(got - rest).max() > 0.05)
+    assert moved == 2  # times 2 and 3 bend the arm

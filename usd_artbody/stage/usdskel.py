@@ -35,6 +35,7 @@ from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.kinematics.rotations import rigid_matrix
 from usd_artbody.model import schema as S
 from usd_artbody.model.body import Body
+from usd_artbody.model.faceset import fan_triangles
 from usd_artbody.stage.authoring import atomic_output
 
 
@@ -105,7 +106,8 @@ def build_usdskel(
 
     ``smooth``: the bound pieces get smooth weights (:func:`usd_artbody.binding.skinning.
     smooth_weights`, up to 4 influences among the piece's joint, its parent and its children)
-    instead of one rigid influence per point.
+    instead of one rigid influence per point. When the skin is one mesh, its weights are bone
+    heat over its triangles with every joint a bone.
     """
     body = Body.find(src, body_path)
     rig = Rig.from_body(body)
@@ -207,7 +209,19 @@ def build_usdskel(
         binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
         binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
         n = len(pts)
-        if smooth:
+        if smooth and len(meshes) == 1:
+            # The skin is one mesh: bone heat over its triangles, every joint a bone (the
+            # joint planes bound each bone's heat), as the binding's smooth weights are.
+            ji, jw = smooth_weights(
+                pts,
+                link_o,
+                link_e,
+                influences=4,
+                triangles=fan_triangles(counts, idx),
+                parents=np.asarray(rig.parents),
+            )
+            ji, k = ji.astype(np.int32), ji.shape[1]
+        elif smooth:
             near = np.array(
                 [
                     j,
