@@ -30,10 +30,15 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         "candidate_table.png",
         "demo.png",
         "walk.gif",
+        "demo_physics.usda",
     ):
         assert (out / name).stat().st_size > 0, name
     stage = Usd.Stage.Open(str(out / "demo.usda"))
     assert validate(stage) == []
+    # Units: the stage is in the mannequin's centimetres (it states them), so the physics
+    # export's water-density masses are kilograms of the mannequin's own volume, not 10^6 x.
+    assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(0.01)
+    _check_physics_mass(out)
     assert validate(Usd.Stage.Open(str(out / "demo.usdz"))) == []
     assert stage.GetEndTimeCode() == 72 and stage.GetTimeCodesPerSecond() == 24
     report = json.loads((out / "binding_report.json").read_text())
@@ -60,6 +65,29 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         assert np.abs(body.joint(name).dof_values(60)).max() > 1  # moved by the reach
 
 
+def _check_physics_mass(out: Path) -> None:
+    """demo_physics.usda's total mass against the mannequin's volume of water measured here by
+    trimesh (closed parts, cm³ -> kg); the convex hulls of the split pieces and the default
+    bodies of the toes add a little, never a factor."""
+    import trimesh
+    from pxr import UsdPhysics
+
+    from usd_artbody.formats.table import load_geometry
+
+    litres = 0.0
+    for fs in load_geometry(str(out / "mannequin.usda")):
+        litres += abs(trimesh.Trimesh(fs.points, fs.triangulated(), process=True).volume) * 1e-3
+    phys = Usd.Stage.Open(str(out / "demo_physics.usda"))
+    assert validate(phys) == []
+    mass = sum(
+        UsdPhysics.MassAPI(p).GetMassAttr().Get() or 0.0
+        for p in phys.Traverse()
+        if p.HasAPI(UsdPhysics.MassAPI)
+    )
+    kg_per_unit = UsdPhysics.GetStageKilogramsPerUnit(phys)
+    assert litres * 1.0 <= mass * kg_per_unit <= litres * 1.25, (mass, litres)
+
+
 def test_demo_without_matplotlib(tmp_path: Path, monkeypatch) -> None:
     import sys
 
@@ -71,7 +99,13 @@ def test_demo_without_matplotlib(tmp_path: Path, monkeypatch) -> None:
     r = run_cli("demo", "-o", out)
     assert r.code == 0, r
     assert r.err == 'artbody: note: pictures need matplotlib: pip install "usd-artbody[render]"\n'
-    for name in ("mannequin.usda", "demo.usda", "demo.usdz", "binding_report.json"):
+    for name in (
+        "mannequin.usda",
+        "demo.usda",
+        "demo.usdz",
+        "binding_report.json",
+        "demo_physics.usda",
+    ):
         assert (out / name).stat().st_size > 0, name
     assert not list(out.glob("*.png")) and not list(out.glob("*.gif"))
     assert validate(Usd.Stage.Open(str(out / "demo.usda"))) == []

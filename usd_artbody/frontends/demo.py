@@ -6,6 +6,8 @@ joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
 - ``demo.usda`` — the 20-joint skeleton calibrated onto it (eq. 3), the bound skin under its
   joints, a keyed walk cycle and an IK reach;
 - ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
+- ``demo_physics.usda`` — the body as a UsdPhysics articulation (``export-physics
+  --stacked-joints``: rigid bodies of water density, colliders, one limited joint per DOF);
 - ``binding_report.txt`` / ``.json`` and ``candidate_table.png`` — the candidate table after
   every pass;
 - ``demo.png`` and ``walk.gif`` — pictures (they need the ``render`` extra, matplotlib; without
@@ -174,6 +176,11 @@ def run_demo(
 
     files["usdz"] = export_usdskel(stage, out / "demo.usdz")
     step(f"wrote {files['usdz']} (UsdSkel form)")
+    # (6) the body as a UsdPhysics articulation (one joint per DOF, as MuJoCo reads it); the
+    # stage is in the mannequin's centimetres, so the masses come out in kilograms.
+    r_phys = ed.run("export-physics", output=str(out / "demo_physics.usda"), stacked_joints=True)
+    files["physics"] = Path(r_phys.data["output"])
+    step(f"{r_phys.message} ({r_phys.data['total_mass_kg']:.1f} kg at water density)")
     if pictures:
         from usd_artbody.stage.render import render
 
