@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -17,10 +18,34 @@ pytest.importorskip(
 )
 
 
-def test_demo_writes_everything(tmp_path: Path) -> None:
+ROOT = Path(__file__).resolve().parents[1]
+MUJOCO_PYTHON = Path(
+    os.environ.get("ARTBODY_MUJOCO_PYTHON", ROOT / ".venvs" / "mujoco" / "bin" / "python")
+)
+
+
+def _mujoco_python() -> Path:
+    """The MuJoCo venv (as tests/test_physics_mujoco.py finds it); missing: fail under CI,
+    else skip saying so."""
+    from usd_artbody.frontends.demo import mujoco_python
+
+    found, why = mujoco_python()
+    if found is None:
+        msg = f"{why} (set ARTBODY_MUJOCO_PYTHON or run .ci/run)"
+        if os.environ.get("CI"):
+            pytest.fail(msg)
+        pytest.skip(msg)
+    return found
+
+
+def test_demo_writes_everything(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", str(MUJOCO_PYTHON))
+    _mujoco_python()
     out = tmp_path / "demo"
     r = run_cli("demo", "-o", out)
     assert r.code == 0, r
+    assert "artbody: note:" not in r.err, r
+    _check_ragdoll(out)
     for name in (
         "mannequin.usda",
         "demo.usda",
@@ -31,6 +56,8 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         "demo.png",
         "walk.gif",
         "demo_physics.usda",
+        "ragdoll.gif",
+        "demo_ragdoll.usda",
     ):
         assert (out / name).stat().st_size > 0, name
     stage = Usd.Stage.Open(str(out / "demo.usda"))
@@ -63,6 +90,67 @@ def test_demo_writes_everything(tmp_path: Path) -> None:
         np.testing.assert_allclose(body.joint(name).dof_values(0), 0, atol=1e-6)
         np.testing.assert_allclose(body.joint(name).dof_values(48), 0, atol=1e-6)
         assert np.abs(body.joint(name).dof_values(60)).max() > 1  # moved by the reach
+
+
+def _check_ragdoll(out: Path) -> None:
+    """demo_ragdoll.usda: MuJoCo's first frame is the export's rest pose (our XformCache of
+    demo_physics.usda), and in 2 s the ragdoll collapses onto the floor: its head below half of
+    its standing height at some frame, never above it, no mesh point more than 2 % of that height
+    under the lowest rest point (the floor)."""
+    from PIL import Image
+
+    rest = Usd.Stage.Open(str(out / "demo_physics.usda"))
+    sim = Usd.Stage.Open(str(out / "demo_ragdoll.usda"))
+    end = sim.GetEndTimeCode()
+    assert end == 48 and Image.open(out / "ragdoll.gif").n_frames == 49
+    meshes = [p.GetPath() for p in rest.Traverse() if p.IsA(UsdGeom.Mesh)]
+    assert len(meshes) >= 18
+
+    def world_points(stage: Usd.Stage, time: float) -> dict[str, np.ndarray]:
+        cache = UsdGeom.XformCache(time)
+        got = {}
+        for path in meshes:
+            prim = stage.GetPrimAtPath(path)
+            m = np.array(cache.GetLocalToWorldTransform(prim)).T
+            pts = np.array(UsdGeom.Mesh(prim).GetPointsAttr().Get(), dtype=np.float64)
+            got[str(path)] = pts @ m[:3, :3].T + m[:3, 3]
+        return got
+
+    at_rest = world_points(rest, Usd.TimeCode.Default())
+    first, last = world_points(sim, 0), world_points(sim, end)
+    allp = np.concatenate(list(at_rest.values()))
+    height = float(allp[:, 1].max() - allp[:, 1].min())  # Y up
+    for path, pts in at_rest.items():
+        np.testing.assert_allclose(first[path], pts, atol=1e-4 * height, err_msg=path)
+    floor = float(allp[:, 1].min())
+    head = next(p for p in last if p.endswith("/head/head"))
+    heads, lowest = [], []
+    for t in range(int(end) + 1):
+        pts = world_points(sim, t)
+        heads.append(float(pts[head][:, 1].max()) - floor)
+        lowest.append(min(float(p[:, 1].min()) for p in pts.values()) - floor)
+    assert min(heads) < height / 2  # it collapsed
+    assert max(heads) <= heads[0] + 1e-3 * height  # and never rose above its standing height
+    assert min(lowest) > -0.02 * height  # the floor held it
+
+
+def test_ragdoll_skipped_without_mujoco(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """No MuJoCo: why, in the note the demo prints (a missing venv, or a Python without it)."""
+    import sys
+
+    from usd_artbody.frontends.demo import mujoco_python
+
+    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", str(tmp_path / "none" / "python"))
+    assert mujoco_python() == (None, f"no MuJoCo venv at {tmp_path / 'none' / 'python'}")
+    pytest.importorskip("pxr")
+    try:
+        import mujoco  # noqa: F401
+
+        pytest.skip("this Python has mujoco: it cannot stand for one without")
+    except ImportError:
+        pass
+    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", sys.executable)
+    assert mujoco_python() == (None, f"{sys.executable} cannot import mujoco")
 
 
 def _check_physics_mass(out: Path) -> None:

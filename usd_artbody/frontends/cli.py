@@ -175,8 +175,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the paper's experiment on built-in data: skeleton, binding, walk, pictures",
         description="Run the paper's experiment (section 5) on built-in data: a human model of "
         "separate parts, the 20-joint skeleton calibrated onto it, skin-skeleton binding, a "
-        "keyed walk cycle; writes demo.usda, demo.usdz, the binding report and pictures "
-        "(pictures need the render extra: pip install 'usd-artbody[render]').",
+        "keyed walk cycle; writes demo.usda, demo.usdz, demo_physics.usda (UsdPhysics), the "
+        "binding report and pictures (they need the render extra: pip install "
+        "'usd-artbody[render]'), and with MuJoCo in its venv ($ARTBODY_MUJOCO_PYTHON, default "
+        ".venvs/mujoco/bin/python) ragdoll.gif: the body falling under MuJoCo.",
     )
     p.add_argument(
         "-o",
