@@ -19,33 +19,24 @@ pytest.importorskip(
 
 
 ROOT = Path(__file__).resolve().parents[1]
-MUJOCO_PYTHON = Path(
-    os.environ.get("ARTBODY_MUJOCO_PYTHON", ROOT / ".venvs" / "mujoco" / "bin" / "python")
-)
 
 
-def _mujoco_python() -> Path:
-    """The MuJoCo venv (as tests/test_physics_mujoco.py finds it); missing: fail under CI,
-    else skip saying so."""
-    from usd_artbody.frontends.demo import mujoco_python
+def _ragdoll_example():
+    """examples/ragdoll/ragdoll.py as a module."""
+    import importlib.util
 
-    found, why = mujoco_python()
-    if found is None:
-        msg = f"{why} (set ARTBODY_MUJOCO_PYTHON or run .ci/run)"
-        if os.environ.get("CI"):
-            pytest.fail(msg)
-        pytest.skip(msg)
-    return found
+    spec = importlib.util.spec_from_file_location("ragdoll", ROOT / "examples/ragdoll/ragdoll.py")
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
-def test_demo_writes_everything(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", str(MUJOCO_PYTHON))
-    _mujoco_python()
+def test_demo_writes_everything(tmp_path: Path) -> None:
     out = tmp_path / "demo"
     r = run_cli("demo", "-o", out)
     assert r.code == 0, r
     assert "artbody: note:" not in r.err, r
-    _check_ragdoll(out)
     for name in (
         "mannequin.usda",
         "demo.usda",
@@ -56,8 +47,6 @@ def test_demo_writes_everything(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
         "demo.png",
         "walk.gif",
         "demo_physics.usda",
-        "ragdoll.gif",
-        "demo_ragdoll.usda",
     ):
         assert (out / name).stat().st_size > 0, name
     stage = Usd.Stage.Open(str(out / "demo.usda"))
@@ -90,6 +79,16 @@ def test_demo_writes_everything(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
         np.testing.assert_allclose(body.joint(name).dof_values(0), 0, atol=1e-6)
         np.testing.assert_allclose(body.joint(name).dof_values(48), 0, atol=1e-6)
         assert np.abs(body.joint(name).dof_values(60)).max() > 1  # moved by the reach
+    # The ragdoll example on the demo's physics export, in the MuJoCo venv.
+    ragdoll = _ragdoll_example()
+    python, why = ragdoll.mujoco_python()
+    if python is None:
+        msg = f"{why} (set ARTBODY_MUJOCO_PYTHON or run .ci/run)"
+        if os.environ.get("CI"):
+            pytest.fail(msg)
+        pytest.skip(msg)
+    assert ragdoll.main(str(out)) == 0
+    _check_ragdoll(out)
 
 
 def _check_ragdoll(out: Path) -> None:
@@ -134,23 +133,18 @@ def _check_ragdoll(out: Path) -> None:
     assert min(lowest) > -0.02 * height  # the floor held it
 
 
-def test_ragdoll_skipped_without_mujoco(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """No MuJoCo: why, in the note the demo prints (a missing venv, or a Python without it)."""
-    import sys
-
-    from usd_artbody.frontends.demo import mujoco_python
-
-    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", str(tmp_path / "none" / "python"))
-    assert mujoco_python() == (None, f"no MuJoCo venv at {tmp_path / 'none' / 'python'}")
-    pytest.importorskip("pxr")
-    try:
-        import mujoco  # noqa: F401
-
-        pytest.skip("this Python has mujoco: it cannot stand for one without")
-    except ImportError:
-        pass
-    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", sys.executable)
-    assert mujoco_python() == (None, f"{sys.executable} cannot import mujoco")
+def test_ragdoll_skipped_without_mujoco(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    """No MuJoCo: one line says why (a missing venv), exit 1, nothing written."""
+    ragdoll = _ragdoll_example()
+    missing = tmp_path / "none" / "python"
+    monkeypatch.setenv("ARTBODY_MUJOCO_PYTHON", str(missing))
+    assert ragdoll.mujoco_python() == (None, f"no MuJoCo venv at {missing}")
+    assert ragdoll.main(str(tmp_path)) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(missing) in err
+    assert not (tmp_path / "ragdoll.gif").exists()
 
 
 def _check_physics_mass(out: Path) -> None:

@@ -86,6 +86,7 @@ def test_every_command_reads_back_its_canonical_line() -> None:
         "float": -2.5,
         "int": 3,
         "floats": [1.0, -0.5],
+        "strs": ["eye*", "-x y"],
         "vec3": [0.1, -2.0, 3e-7],
         "limits": [(-10.0, 20.0)],
         "bool": True,

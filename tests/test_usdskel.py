@@ -82,10 +82,14 @@ def test_usdskel_stage_as_skeleton_source(tmp_path: Path) -> None:
     bound = tmp_path / "bound.usda"
     from usd_artbody.formats.usd.meshes import UsdMeshWarning
 
-    r = run_cli("bind", src, "--skeleton", src, "-o", bound)  # the warning: one stderr line
+    r = run_cli("bind", src, "--skeleton", src, "-o", bound)  # each warning: one stderr line
     assert r.code == 0, r
-    assert UsdMeshWarning.__name__ and r.err.startswith("artbody: warning: "), r
-    assert "skipped 1 BasisCurves prim(s), first /Root/Curves" in r.err and r.err.count("\n") == 1
+    lines = r.err.splitlines()
+    assert UsdMeshWarning.__name__ and all(ln.startswith("artbody: warning: ") for ln in lines), r
+    # The curves are skipped; the 3-joint test skeleton does not reach most of its skin (the
+    # fit check says so; the binding goes on).
+    assert len(lines) == 2 and "skipped 1 BasisCurves prim(s), first /Root/Curves" in lines[0]
+    assert "does not fit the skin" in lines[1]
     assert validate(Usd.Stage.Open(str(bound))) == []
 
 

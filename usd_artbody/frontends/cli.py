@@ -177,8 +177,8 @@ def build_parser() -> argparse.ArgumentParser:
         "separate parts, the 20-joint skeleton calibrated onto it, skin-skeleton binding, a "
         "keyed walk cycle; writes demo.usda, demo.usdz, demo_physics.usda (UsdPhysics), the "
         "binding report and pictures (they need the render extra: pip install "
-        "'usd-artbody[render]'), and with MuJoCo in its venv ($ARTBODY_MUJOCO_PYTHON, default "
-        ".venvs/mujoco/bin/python) ragdoll.gif: the body falling under MuJoCo.",
+        "'usd-artbody[render]'). examples/ragdoll/ragdoll.py DIR then drops the body in MuJoCo "
+        "as a ragdoll (ragdoll.gif).",
     )
     p.add_argument(
         "-o",

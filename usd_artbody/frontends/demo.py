@@ -12,10 +12,10 @@ joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
   every pass;
 - ``demo.png`` and ``walk.gif`` — pictures (they need the ``render`` extra, matplotlib; without
   it the demo says in one line what to install and writes everything else);
-- ``ragdoll.gif`` and ``demo_ragdoll.usda`` — the physics export dropped as a ragdoll in MuJoCo
-  (its own venv: ``$ARTBODY_MUJOCO_PYTHON``, default ``.venvs/mujoco/bin/python`` in the
-  checkout; :mod:`.demo_ragdoll` runs there), the simulated body poses written back as time
-  samples and drawn by our renderer; without MuJoCo one note line says why it was skipped.
+
+``python examples/ragdoll/ragdoll.py DIR`` then drops ``demo_physics.usda`` as a ragdoll in
+MuJoCo (its own venv; the package itself runs no programs) and writes ``ragdoll.gif`` with
+:func:`ragdoll_gif`.
 
 Every step goes through the command registry, as a user of the CLI or usdview would.
 """
@@ -72,66 +72,6 @@ def walk_keys(
     return keys
 
 
-MUJOCO_ENV = "ARTBODY_MUJOCO_PYTHON"
-RAGDOLL_SECONDS = 2.0
-
-
-def default_mujoco_python() -> Path:
-    """``$ARTBODY_MUJOCO_PYTHON``, else ``.venvs/mujoco/bin/python`` in the checkout."""
-    import os
-
-    env = os.environ.get(MUJOCO_ENV)
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2] / ".venvs" / "mujoco" / "bin" / "python"
-
-
-def mujoco_python() -> tuple[Path | None, str]:
-    """The MuJoCo venv's interpreter (MuJoCo is a consumer in its own venv, never a
-    dependency) and "", or None and why there is none."""
-    import subprocess
-
-    path = default_mujoco_python()
-    if not path.is_file():
-        return None, f"no MuJoCo venv at {path}"
-    try:
-        r = subprocess.run([str(path), "-c", "import mujoco"], capture_output=True, timeout=120)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return None, f"{path} does not run ({exc})"
-    if r.returncode != 0:
-        return None, f"{path} cannot import mujoco"
-    return path, ""
-
-
-def simulate_ragdoll(physics: Path, python: Path, seconds: float = RAGDOLL_SECONDS) -> dict:
-    """Drop the UsdPhysics export *physics* in MuJoCo (:mod:`.demo_ragdoll`, run by *python*):
-    the world matrix of every body prim at every frame (FPS), column convention."""
-    import json
-    import subprocess
-    import tempfile
-
-    from usd_artbody.errors import ArtBodyError
-
-    script = Path(__file__).with_name("demo_ragdoll.py")
-    with tempfile.TemporaryDirectory() as tmp:
-        req = Path(tmp) / "request.json"
-        req.write_text(
-            json.dumps({"usda": str(Path(physics).resolve()), "seconds": seconds, "fps": FPS}),
-            encoding="utf-8",
-        )
-        r = subprocess.run(
-            [str(python), str(script), str(req)],
-            capture_output=True,
-            text=True,
-            timeout=600,
-            cwd=tmp,
-        )
-    if r.returncode != 0 or not r.stdout.strip():
-        last = (r.stderr.strip().splitlines() or ["no output"])[-1]
-        raise ArtBodyError(f"{physics}: MuJoCo ({python}) failed: {last}")
-    return json.loads(r.stdout.strip().splitlines()[-1])
-
-
 def write_ragdoll_poses(physics: Path, sim: dict, out: Path) -> Path:
     """*physics* with the simulated body poses as time samples (frame k at time code k), one
     ``xformOp:transform`` per body prim, saved to *out*."""
@@ -168,12 +108,12 @@ def write_ragdoll_poses(physics: Path, sim: dict, out: Path) -> Path:
     return save_layer(layer, out)
 
 
-def ragdoll_gif(physics: Path, out: Path, python: Path) -> Path:
-    """The ragdoll falling under MuJoCo: simulated, written back beside *out* as
-    ``demo_ragdoll.usda`` and drawn by our renderer to the GIF *out*."""
+def ragdoll_gif(physics: Path, sim: dict, out: Path) -> Path:
+    """The ragdoll falling: the simulated poses *sim* (MuJoCo's, see
+    ``examples/ragdoll/``) written back beside *out* as ``demo_ragdoll.usda`` and drawn by our
+    renderer to the GIF *out*."""
     from usd_artbody.stage.render import render
 
-    sim = simulate_ragdoll(physics, python)
     posed = write_ragdoll_poses(physics, sim, out.with_name("demo_ragdoll.usda"))
     stage = Usd.Stage.Open(str(posed))
     n = len(sim["frames"]) - 1
@@ -293,17 +233,6 @@ def run_demo(
     r_phys = ed.run("export-physics", output=str(out / "demo_physics.usda"), stacked_joints=True)
     files["physics"] = Path(r_phys.data["output"])
     step(f"{r_phys.message} ({r_phys.data['total_mass_kg']:.1f} kg at water density)")
-    if pictures:
-        python, why = mujoco_python()
-        if python is None:
-            note(
-                f"ragdoll.gif skipped: {why} (set {MUJOCO_ENV}, or: python -m venv "
-                '.venvs/mujoco && .venvs/mujoco/bin/pip install "mujoco[usd]==4.0.0")'
-            )
-        else:
-            step("dropping the ragdoll in MuJoCo (2 s, a floor under the feet)")
-            files["ragdoll"] = ragdoll_gif(files["physics"], out / "ragdoll.gif", python)
-            step(f"wrote {files['ragdoll']} (and demo_ragdoll.usda, the simulated poses)")
     if pictures:
         from usd_artbody.stage.render import render
 

@@ -1,7 +1,7 @@
 """Run inside the MuJoCo venv (``mujoco[usd]``, not the package's environment; this file imports
 neither ``usd_artbody`` nor ``pxr``): drop the demo's UsdPhysics export as a ragdoll.
 
-    python demo_ragdoll.py REQUEST.json  ->  prints one JSON object
+    python mujoco_side.py REQUEST.json  ->  prints one JSON object
 
 REQUEST: ``usda`` (a UsdPhysics export with a free root), ``seconds``, ``fps``, ``spin``
 (rad/s about the root's first axis, to tip it over), ``timestep`` (s). MuJoCo's own USD importer
