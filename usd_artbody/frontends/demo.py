@@ -6,10 +6,16 @@ joints on it, bind, animate. ``artbody demo [-o DIR]`` writes:
 - ``demo.usda`` — the 20-joint skeleton calibrated onto it (eq. 3), the bound skin under its
   joints, a keyed walk cycle and an IK reach;
 - ``demo.usdz`` — the UsdSkel form, packaged, for DCCs;
+- ``demo_physics.usda`` — the body as a UsdPhysics articulation (``export-physics
+  --stacked-joints``: rigid bodies of water density, colliders, one limited joint per DOF);
 - ``binding_report.txt`` / ``.json`` and ``candidate_table.png`` — the candidate table after
   every pass;
 - ``demo.png`` and ``walk.gif`` — pictures (they need the ``render`` extra, matplotlib; without
-  it the demo says in one line what to install and writes everything else).
+  it the demo says in one line what to install and writes everything else);
+
+``python examples/ragdoll/ragdoll.py DIR`` then drops ``demo_physics.usda`` as a ragdoll in
+MuJoCo (its own venv; the package itself runs no programs) and writes ``ragdoll.gif`` with
+:func:`ragdoll_gif`.
 
 Every step goes through the command registry, as a user of the CLI or usdview would.
 """
@@ -64,6 +70,54 @@ def walk_keys(
         add("r_elbow", f, [-20 + 10 * s])
         add("spine", f, [0.0, 0.0, 3 * s])
     return keys
+
+
+def write_ragdoll_poses(physics: Path, sim: dict, out: Path) -> Path:
+    """*physics* with the simulated body poses as time samples (frame k at time code k), one
+    ``xformOp:transform`` per body prim, saved to *out*."""
+    from usd_artbody.stage.matrices import from_gf, to_gf
+
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    layer.TransferContent(Sdf.Layer.FindOrOpen(str(physics)))
+    stage = Usd.Stage.Open(layer)
+    frames = sim["frames"]
+    paths = sorted(frames[0], key=lambda p: p.count("/"))
+    for path in paths:
+        prim = stage.GetPrimAtPath(path)
+        if not prim:
+            continue
+        parent = prim.GetParent()
+        while parent and str(parent.GetPath()) not in frames[0]:
+            parent = parent.GetParent()
+        # Under no simulated body (the root): relative to its fixed parent (the body's Xform).
+        fixed = (
+            None
+            if parent
+            else from_gf(UsdGeom.XformCache().GetLocalToWorldTransform(prim.GetParent()))
+        )
+        xf = UsdGeom.Xformable(prim)
+        xf.ClearXformOpOrder()
+        op = xf.AddTransformOp()
+        for k, frame in enumerate(frames):
+            world = np.asarray(frame[path])
+            above = np.asarray(frame[str(parent.GetPath())]) if fixed is None else fixed
+            op.Set(to_gf(np.linalg.inv(above) @ world), Usd.TimeCode(k))
+    stage.SetStartTimeCode(0)
+    stage.SetEndTimeCode(len(frames) - 1)
+    stage.SetTimeCodesPerSecond(FPS)
+    return save_layer(layer, out)
+
+
+def ragdoll_gif(physics: Path, sim: dict, out: Path) -> Path:
+    """The ragdoll falling: the simulated poses *sim* (MuJoCo's, see
+    ``examples/ragdoll/``) written back beside *out* as ``demo_ragdoll.usda`` and drawn by our
+    renderer to the GIF *out*."""
+    from usd_artbody.stage.render import render
+
+    posed = write_ragdoll_poses(physics, sim, out.with_name("demo_ragdoll.usda"))
+    stage = Usd.Stage.Open(str(posed))
+    n = len(sim["frames"]) - 1
+    return render(stage, out, frames=(0, n), view="three-quarter", skeleton=False, size=400)
 
 
 def can_draw() -> bool:
@@ -174,6 +228,11 @@ def run_demo(
 
     files["usdz"] = export_usdskel(stage, out / "demo.usdz")
     step(f"wrote {files['usdz']} (UsdSkel form)")
+    # (6) the body as a UsdPhysics articulation (one joint per DOF, as MuJoCo reads it); the
+    # stage is in the mannequin's centimetres, so the masses come out in kilograms.
+    r_phys = ed.run("export-physics", output=str(out / "demo_physics.usda"), stacked_joints=True)
+    files["physics"] = Path(r_phys.data["output"])
+    step(f"{r_phys.message} ({r_phys.data['total_mass_kg']:.1f} kg at water density)")
     if pictures:
         from usd_artbody.stage.render import render
 
