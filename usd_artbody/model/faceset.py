@@ -95,9 +95,9 @@ class FaceSet:
             )
         if len(self.face_vertex_counts) and self.face_vertex_counts.min() < 3:
             raise ValueError(f"FaceSet {self.name!r}: a face has fewer than 3 vertices")
-        if len(self.face_vertex_indices) and (
-            self.face_vertex_indices.min() < 0 or self.face_vertex_indices.max() >= len(self.points)
-        ):
+        if len(self.face_vertex_indices) and np.maximum.reduce(
+            self.face_vertex_indices.view(np.uint32)  # negative entries become huge
+        ) >= len(self.points):
             raise ValueError(f"FaceSet {self.name!r}: a face vertex index is out of range")
         if self.orientation not in _ORIENTATIONS:
             raise ValueError(f"FaceSet {self.name!r}: orientation {self.orientation!r}")

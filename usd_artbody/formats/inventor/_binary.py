@@ -45,6 +45,32 @@ _INT_DTYPE = {
     "ULong": ">u4",
     "UShort": ">u4",
 }
+# Fixed-size SF values read with one struct call (the same values as the general path below:
+# a big-endian float32 widened to a Python float, a word to an int); Matrix, Time and the
+# variable-size types take the general path.
+_SF_STRUCT = {
+    "Float": struct.Struct(">f"),
+    "Vec2f": struct.Struct(">2f"),
+    "Vec3f": struct.Struct(">3f"),
+    "Color": struct.Struct(">3f"),
+    "Vec4f": struct.Struct(">4f"),
+    "Rotation": struct.Struct(">4f"),
+    "Plane": struct.Struct(">4f"),
+    "Int32": struct.Struct(">i"),
+    "Long": struct.Struct(">i"),
+    "Bool": struct.Struct(">i"),
+    "UInt32": struct.Struct(">I"),
+    "ULong": struct.Struct(">I"),
+}
+_SF_CONVERT: dict[str, Any] = {
+    "Float": float,
+    "Int32": int,
+    "Long": int,
+    "Bool": bool,
+    "UInt32": int,
+    "ULong": int,
+}
+_ITEMSIZE = {">f4": 4, ">f8": 8, ">i4": 4, ">u4": 4, ">u1": 1}
 _FLAG_GROUP = 2
 _FLAG_ENGINE = 1
 _NOT_BUILTIN = 0x40
@@ -81,6 +107,7 @@ class BinaryParser:
         self.defs: dict[str, InventorNode] = {}
         self.path: list[str] = []
         self.skipped: dict[str, str] = {}
+        self._strings: dict[bytes, str] = {}
 
     # -- primitives ----------------------------------------------------------------------------
 
@@ -99,29 +126,45 @@ class BinaryParser:
 
     def u32(self, what: str = "a word") -> int:
         """Read one unsigned 32-bit word."""
-        self._need(4, what)
-        (value,) = _U32.unpack_from(self.data, self.pos)
+        try:
+            (value,) = _U32.unpack_from(self.data, self.pos)
+        except struct.error:
+            self._need(4, what)  # raises the error that names what was being read
+            raise
         self.pos += 4
         return value
 
     def string(self, what: str = "a string") -> str:
-        """Read a length-prefixed, zero-padded string."""
-        at = self.pos
-        length = self.u32(what)
-        if length > len(self.data) - self.pos:
+        """Read a length-prefixed, zero-padded string (decoded strings are interned: a file
+        repeats the same field and type names thousands of times)."""
+        data, at = self.data, self.pos
+        try:
+            (length,) = _U32.unpack_from(data, at)
+        except struct.error:
+            self._need(4, what)
+            raise
+        end = at + 4 + length
+        if end > len(data):
             raise self.error(
-                f"{what} of length {length} runs past the end of the file ({len(self.data)} bytes)",
+                f"{what} of length {length} runs past the end of the file ({len(data)} bytes)",
                 at,
             )
-        raw = self.data[self.pos : self.pos + length]
-        self.pos += (length + 3) & ~3
-        return _text(raw)
+        raw = data[at + 4 : end]
+        self.pos = at + 4 + ((length + 3) & ~3)
+        text = self._strings.get(raw)
+        if text is None:
+            text = self._strings[raw] = _text(raw)
+        return text
 
-    def _array(self, dtype: str, count: int, what: str) -> np.ndarray:
-        itemsize = np.dtype(dtype).itemsize
-        self._need(count * itemsize, what)
+    def _array(self, dtype: str, count: int, what: str, count_of: int | None = None) -> np.ndarray:
+        """``count`` values at the current position; ``what`` names them in the error (prefixed
+        by ``"{count_of} values of "`` when given: the message is built only on failure)."""
+        itemsize = _ITEMSIZE[dtype]
+        nbytes = count * itemsize
+        if nbytes > len(self.data) - self.pos:
+            self._need(nbytes, what if count_of is None else f"{count_of} values of {what}")
         values = np.frombuffer(self.data, dtype=dtype, count=count, offset=self.pos)
-        self.pos += count * itemsize
+        self.pos += nbytes
         return values
 
     # -- file ----------------------------------------------------------------------------------
@@ -215,22 +258,29 @@ class BinaryParser:
                 start,
             )
         ignored: set[str] = set()
+        spec_fields, values, data = spec.fields, node.fields, self.data
         for _ in range(count):
             at = self.pos
             name = self.string("a field name")
-            ftype = spec.fields.get(name)
+            ftype = spec_fields.get(name)
             if ftype is None:
                 raise self.error(f"{node_type} has no field {name!r}", at)
-            node.fields[name] = self.parse_value(ftype, name)
+            values[name] = self.parse_value(ftype, name)
             flags_at = self.pos
-            flags = self.u32("the field flags")
-            if flags & ~(_FIELD_IGNORED | _FIELD_CONNECTED | _FIELD_DEFAULT):
-                raise self.error(f"bad flags 0x{flags:x} on field {name}", flags_at)
-            if flags & _FIELD_IGNORED:
-                ignored.add(name)
-            if flags & _FIELD_CONNECTED:
-                self._skip_connection(name, at)
-        node.ignored = frozenset(ignored)
+            try:
+                (flags,) = _U32.unpack_from(data, flags_at)
+                self.pos = flags_at + 4
+            except struct.error:
+                flags = self.u32("the field flags")
+            if flags:
+                if flags & ~(_FIELD_IGNORED | _FIELD_CONNECTED | _FIELD_DEFAULT):
+                    raise self.error(f"bad flags 0x{flags:x} on field {name}", flags_at)
+                if flags & _FIELD_IGNORED:
+                    ignored.add(name)
+                if flags & _FIELD_CONNECTED:
+                    self._skip_connection(name, at)
+        if ignored:
+            node.ignored = frozenset(ignored)
         if is_group:
             at = self.pos
             nchildren = self.u32("the child count")
@@ -271,22 +321,34 @@ class BinaryParser:
     def parse_value(self, ftype: str, field_name: str) -> Any:
         """Read one field value of Inventor type ``ftype``."""
         base = ftype[2:]
-        if ftype.startswith("SF"):
+        if ftype[:2] == "SF":
+            fixed = _SF_STRUCT.get(base)
+            if fixed is not None:  # fixed-size SF value: one struct call
+                try:
+                    values = fixed.unpack_from(self.data, self.pos)
+                except struct.error:
+                    return self._single(base, field_name)  # raises the precise error
+                self.pos += fixed.size
+                return values if len(values) > 1 else _SF_CONVERT[base](values[0])
             return self._single(base, field_name)
         at = self.pos
-        count = self.u32(f"the value count of {field_name}")
+        try:
+            (count,) = _U32.unpack_from(self.data, at)
+            self.pos = at + 4
+        except struct.error:
+            count = self.u32(f"the value count of {field_name}")
         width = _FLOAT_WIDTH.get(base)
         if width is not None:
-            values = self._array(">f4", count * width, f"{count} values of {field_name}")
+            values = self._array(">f4", count * width, field_name, count)
             if base == "Matrix":
                 return values.astype(np.float64).reshape(-1, 4, 4)
             values = values.astype(np.float32)
             return values if width == 1 else values.reshape(-1, width)
         if base == "Time":
-            return self._array(">f8", count, f"{count} values of {field_name}").astype(np.float64)
+            return self._array(">f8", count, field_name, count).astype(np.float64)
         dtype = _INT_DTYPE.get(base)
         if dtype is not None:
-            values = self._array(dtype, count, f"{count} values of {field_name}")
+            values = self._array(dtype, count, field_name, count)
             if base == "Bool":
                 return values != 0
             return values.astype(np.uint32 if dtype == ">u4" else np.int32)

@@ -95,8 +95,19 @@ class Topology:
         )
 
 
+def _outside(index: np.ndarray, n: int) -> bool:
+    """True when some entry of an integer array is negative or >= n: one reduction, as an
+    unsigned view turns negative entries into huge ones (robotcop's 90 shapes run this check
+    several times each)."""
+    if not len(index):
+        return False
+    if index.dtype.kind == "i" and index.dtype.itemsize in (4, 8):
+        return bool(np.maximum.reduce(index.view(f"u{index.dtype.itemsize}"), axis=None) >= n)
+    return bool(index.min() < 0 or index.max() >= n)
+
+
 def _check_coords(coords: np.ndarray, ncoords: int, what: str) -> None:
-    if len(coords) and (coords.min() < 0 or coords.max() >= ncoords):
+    if _outside(coords, ncoords):
         bad = coords[(coords < 0) | (coords >= ncoords)][0]
         raise ShapeError(f"{what} {int(bad)} is out of range (there are {ncoords} coordinates)")
 
@@ -289,7 +300,7 @@ def canonical_binding(value: str, default: str) -> str:
 
 
 def _take(values: np.ndarray, index: np.ndarray, what: str) -> np.ndarray:
-    if len(index) and (index.min() < 0 or index.max() >= len(values)):
+    if _outside(index, len(values)):
         bad = index[(index < 0) | (index >= len(values))][0]
         raise ShapeError(f"{what} {int(bad)} is out of range (there are {len(values)})")
     return values[index]

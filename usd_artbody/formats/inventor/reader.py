@@ -537,11 +537,20 @@ def _packed_colors(rgba: np.ndarray) -> np.ndarray:
     return np.stack(channels, axis=1).astype(np.float32) / np.float32(255.0)
 
 
+_COLOR_TEXT: dict[tuple[float, ...], tuple[float, float, float]] = {}
+
+
 def _color(rgb: Any) -> tuple[float, float, float]:
     """A colour as the shortest decimals that give its float32 components back (0.8, not
-    0.800000011920929)."""
-    r, g, b = (float(str(np.float32(c))) for c in rgb)
-    return (r, g, b)
+    0.800000011920929); memoised, since a file reuses a few materials for many shapes."""
+    key = tuple(np.asarray(rgb, dtype=np.float32)[:3].tolist())
+    known = _COLOR_TEXT.get(key)
+    if known is None:
+        r, g, b = (float(str(np.float32(c))) for c in key)
+        known = (r, g, b)
+        if len(_COLOR_TEXT) < 4096:
+            _COLOR_TEXT[key] = known
+    return known
 
 
 def _index_field(node: InventorNode, name: str) -> np.ndarray | None:
