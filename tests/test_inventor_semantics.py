@@ -312,14 +312,14 @@ class TestPrimitives:
         assert cube.primitive["type"] == "Cube"
         assert cube.primitive["size"] == (2.0, 4.0, 6.0)
         assert sphere.primitive == {**sphere.primitive, "type": "Sphere", "radius": 3.0}
-        np.testing.assert_allclose(sphere.primitive["matrix"][3, :3], [10, 0, 0])
+        np.testing.assert_allclose(sphere.primitive["matrix"][:3, 3], [10, 0, 0])
         assert cylinder.primitive["parts"] == ("SIDES", "TOP")
         assert cone.primitive["parts"] == ("BOTTOM",)
         assert cone.primitive["bottomRadius"] == 2.0
 
     def test_faces_point_outwards(self, facesets):
         for fs in facesets:
-            centre = fs.primitive["matrix"][3, :3]
+            centre = fs.primitive["matrix"][:3, 3]
             tri = fs.points[fs.triangulated()]
             normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
             outward = tri.mean(axis=1) - centre

@@ -201,7 +201,7 @@ def test_implicit_shapes(tmp_path: Path):
         box, ball, rod, hat = load_usd_meshes(_reopen(stage, tmp_path / "p.usda"))
 
     assert box.primitive["type"] == "Cube" and box.primitive["size"] == 3.0
-    np.testing.assert_array_equal(box.primitive["matrix"][3], [1, 0, 0, 1])  # row-vector
+    np.testing.assert_array_equal(box.primitive["matrix"][:, 3], [1, 0, 0, 1])  # column-vector
     assert len(box.points) == 8 and list(box.face_vertex_counts) == [4] * 6
     lo, hi = box.bounds()
     np.testing.assert_allclose(lo, [-0.5, -1.5, -1.5])
@@ -231,7 +231,7 @@ def test_implicit_shapes(tmp_path: Path):
     np.testing.assert_allclose(hat.points[: USD.cylinder_sides, 1], 8.0)
     assert _outward(hat, [0, 9, 0])
     np.testing.assert_allclose(
-        hat.primitive["matrix"], np.array(Gf.Matrix4d().SetTranslate((0, 10, 0)))
+        hat.primitive["matrix"], np.array(Gf.Matrix4d().SetTranslate((0, 10, 0))).T
     )
 
 

@@ -147,9 +147,9 @@ def write_binding(
         inv = np.linalg.inv(world[j])
         prim = None
         if keep_primitives and whole and fs.primitive is not None:
-            # Implicit prims carry a row-vector world matrix: make it joint-relative.
+            # Implicit prims carry a column-vector world matrix: make it joint-relative.
             local = dict(fs.primitive)
-            local["matrix"] = np.asarray(fs.primitive["matrix"]) @ inv.T
+            local["matrix"] = inv @ np.asarray(fs.primitive["matrix"])
             prim = _primitive_prim(
                 stage,
                 path,

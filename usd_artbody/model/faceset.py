@@ -50,8 +50,9 @@ class FaceSet:
     primitive
         For meshes tessellated from an implicit shape, what the shape was, e.g.
         ``{"type": "Sphere", "radius": 1.0, "matrix": M}`` with ``M`` the 4x4 world matrix in
-        row-vector convention (``p_world = [p, 1] @ M``, as in USD), so a caller may keep it as
-        an implicit USD prim; None for ordinary meshes.
+        the package's column-vector convention (``p_world = M @ [p, 1]``; USD's transpose,
+        converted by :mod:`usd_artbody.stage.matrices` where it is written), so a caller may
+        keep it as an implicit USD prim; None for ordinary meshes.
     colors
         Per-face or per-vertex colours, shaped (K, 3), or None when one ``color`` covers the
         mesh.
@@ -187,14 +188,14 @@ class FaceSet:
         m = np.asarray(linear, dtype=np.float64).reshape(3, 3)
         normals = self.normals
         if normals is not None:
-            n = normals @ np.linalg.inv(m)  # row vectors: (M^-T n^T)^T = n M^-1
+            n = normals @ np.linalg.inv(m)  # inverse transpose on (N, 3): (M^-T n^T)^T = n M^-1
             length = np.linalg.norm(n, axis=1, keepdims=True)
             normals = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
         primitive = self.primitive
         if primitive is not None and primitive.get("matrix") is not None:
             world = np.eye(4)
-            world[:3, :3] = m.T  # the primitive's matrix takes row vectors
-            primitive = {**primitive, "matrix": np.asarray(primitive["matrix"]) @ world}
+            world[:3, :3] = m
+            primitive = {**primitive, "matrix": world @ np.asarray(primitive["matrix"])}
         orientation = self.orientation
         if np.linalg.det(m) < 0:
             orientation = "leftHanded" if orientation == "rightHanded" else "rightHanded"

@@ -17,6 +17,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, Vt
 from usd_artbody.formats.names import prim_names
 from usd_artbody.model import schema as S
 from usd_artbody.model.faceset import FaceSet
+from usd_artbody.stage.matrices import to_gf
 
 LOOKS = "Looks"
 
@@ -132,7 +133,7 @@ def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd
         )
         geom = UsdGeom.Cube.Define(stage, path)
         geom.CreateSizeAttr(1.0)
-        m = np.diag([*size, 1.0]) @ m  # row vectors: scale first
+        m = m @ np.diag([*size, 1.0])  # column vectors: scale first
         half = 0.5
     elif kind == "Sphere":
         geom = UsdGeom.Sphere.Define(stage, path)
@@ -154,7 +155,7 @@ def _primitive_prim(stage: Usd.Stage, path: Sdf.Path, fs: FaceSet, looks) -> Usd
         geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(*(-c for c in corner)), Gf.Vec3f(*corner)]))
     if half is not None:
         geom.CreateExtentAttr(Vt.Vec3fArray([Gf.Vec3f(-half), Gf.Vec3f(half)]))
-    geom.AddTransformOp().Set(Gf.Matrix4d(*m.reshape(-1).tolist()))
+    geom.AddTransformOp().Set(to_gf(m))
     if fs.color is not None:
         geom.CreateDisplayColorAttr(Vt.Vec3fArray([Gf.Vec3f(*fs.color)]))
     _bind(stage, geom.GetPrim(), fs.color, looks)

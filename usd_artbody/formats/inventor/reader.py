@@ -12,10 +12,12 @@ unknown node with an ``alternateRep``).
 
 Conventions
 -----------
-- **Matrices** are 4x4 in row-vector convention, as in Inventor's ``SbMatrix`` and USD's
-  ``GfMatrix4d``: ``[x, y, z, 1] @ M``, translation in the last row; a child's local matrix
-  ``L`` composes as ``L @ M_parent``. ``Transform`` is ``T C R SR S SR^-1 C^-1`` in
-  column-vector terms, i.e. ``C^-1 SR^-1 S SR R C T`` applied left to right here.
+- **Matrices** are 4x4 in the package's column-vector convention: ``M @ [x, y, z, 1]``,
+  translation in the last column; a child's local matrix ``L`` composes as
+  ``M_parent @ L``. ``Transform`` is ``T C R SR S SR^-1 C^-1``. Inventor's own ``SbMatrix``
+  (the ``matrix`` fields of ``MatrixTransform`` and ``MultipleCopy``) takes row vectors, so
+  those values are transposed where they are read; USD's ``GfMatrix4d`` is reached only
+  through :mod:`usd_artbody.stage.matrices`.
 - **Traversal state** (coordinates, normals, bindings, material, shape hints, transform,
   label) flows from a node to its later siblings and their subtrees. ``Separator`` (also
   ``Annotation``, ``Selection``, ``LocateHighlight``, ``WWWAnchor``, each element of ``Array``
@@ -276,7 +278,7 @@ def traverse_inventor(
         Called as ``visit(node, node_path, matrix)`` when the traversal reaches ``node``,
         before it is applied (parents before children, in traversal order): ``node_path``
         is the path FaceSets use (see the module docstring), ``matrix`` the 4x4 world matrix
-        in effect there (row-vector convention; read-only, do not modify). A node reached
+        in effect there (column-vector convention; read-only, do not modify). A node reached
         several times (``USE``, ``Array``...) is visited once per path.
 
     Returns
@@ -360,7 +362,7 @@ class _State:
 
 def _translation(t: Any) -> np.ndarray:
     m = np.eye(4)
-    m[3, :3] = t
+    m[:3, 3] = t
     return m
 
 
@@ -369,7 +371,7 @@ def _scale(s: Any) -> np.ndarray:
 
 
 def _rotation(rotation: Any) -> np.ndarray:
-    """Row-vector matrix of an SFRotation (axis x y z, angle in radians)."""
+    """Column-vector matrix of an SFRotation (axis x y z, angle in radians)."""
     x, y, z, angle = (float(v) for v in rotation)
     norm = np.sqrt(x * x + y * y + z * z)
     m = np.eye(4)
@@ -385,12 +387,12 @@ def _rotation(rotation: Any) -> np.ndarray:
             [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
         ]
     )
-    m[:3, :3] = column.T
+    m[:3, :3] = column
     return m
 
 
 def _transform_matrix(fields: dict[str, Any], ignored: frozenset[str]) -> np.ndarray:
-    """Local matrix of a Transform node (row-vector convention)."""
+    """Local matrix of a Transform node: ``T C R SR S SR^-1 C^-1`` (column vectors)."""
 
     def get(name: str, default: Any) -> Any:
         return default if name in ignored else fields.get(name, default)
@@ -402,13 +404,13 @@ def _transform_matrix(fields: dict[str, Any], ignored: frozenset[str]) -> np.nda
     center = np.asarray(get("center", (0.0, 0.0, 0.0)), dtype=np.float64)
     sr = _rotation(scale_orientation)
     return (
-        _translation(-center)
-        @ sr.T
-        @ _scale(scale)
-        @ sr
-        @ _rotation(rotation)
+        _translation(translation)
         @ _translation(center)
-        @ _translation(translation)
+        @ _rotation(rotation)
+        @ sr
+        @ _scale(scale)
+        @ sr.T
+        @ _translation(-center)
     )
 
 
@@ -808,7 +810,7 @@ class _Traversal:
                 for k1 in range(n[0]):
                     copy = state.copy()
                     t = offset + k1 * seps[0] + k2 * seps[1] + k3 * seps[2]
-                    copy.matrix = _translation(t) @ state.matrix
+                    copy.matrix = state.matrix @ _translation(t)
                     self._children(node.children, copy, [*path, f"element[{element}]"], inner)
                     element += 1
 
@@ -819,7 +821,7 @@ class _Traversal:
         inner = self._group_names(node, names)
         for i, m in enumerate(np.asarray(matrices, dtype=np.float64).reshape(-1, 4, 4)):
             copy = state.copy()
-            copy.matrix = m @ state.matrix
+            copy.matrix = state.matrix @ m.T  # SbMatrix takes row vectors
             self._children(node.children, copy, [*path, f"element[{i}]"], inner)
 
     def _kit(self, node: InventorNode, state: _State, path: list[str], names: _Names) -> None:
@@ -951,7 +953,7 @@ class _Traversal:
     # transforms
 
     def _apply(self, state: _State, local: np.ndarray) -> None:
-        state.matrix = local @ state.matrix
+        state.matrix = state.matrix @ local
 
     def _transform(self, node: InventorNode, state: _State, path: list[str], names: _Names) -> None:
         self._apply(state, _transform_matrix(node.fields, node.ignored))
@@ -960,7 +962,8 @@ class _Traversal:
         self, node: InventorNode, state: _State, path: list[str], names: _Names
     ) -> None:
         if "matrix" not in node.ignored:
-            self._apply(state, np.asarray(node.fields.get("matrix", np.eye(4)), np.float64))
+            # SbMatrix takes row vectors: its transpose is the column-vector matrix
+            self._apply(state, np.asarray(node.fields.get("matrix", np.eye(4)), np.float64).T)
 
     def _translation_node(
         self, node: InventorNode, state: _State, path: list[str], names: _Names
@@ -1038,9 +1041,9 @@ class _Traversal:
         p = np.asarray(points, dtype=np.float64)
         if m is _IDENTITY:
             return p.copy() if p is points else p
-        world = np.einsum("ij,jk->ik", p, m[:3, :3]) + m[3, :3]
-        if not np.array_equal(m[:, 3], [0.0, 0.0, 0.0, 1.0]):
-            w = np.einsum("ij,j->i", p, m[:3, 3]) + m[3, 3]
+        world = np.einsum("ij,kj->ik", p, m[:3, :3]) + m[:3, 3]  # (M @ p^T)^T
+        if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+            w = np.einsum("ij,j->i", p, m[3, :3]) + m[3, 3]
             with np.errstate(divide="ignore", invalid="ignore"):
                 world = world / w[:, None]
         return world
@@ -1056,7 +1059,7 @@ class _Traversal:
             inverse = np.linalg.inv(linear)
         except np.linalg.LinAlgError:
             return None
-        n = np.einsum("ij,jk->ik", n, inverse.T)
+        n = np.einsum("ij,jk->ik", n, inverse)  # inverse transpose: (L^-T n^T)^T = n L^-1
         length = np.linalg.norm(n, axis=1, keepdims=True)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(length > 0, n / length, n)

@@ -154,7 +154,7 @@ def _joint_transform_segment(node: InventorNode) -> str | None:
 
 def _pivot(node: InventorNode, before: np.ndarray) -> np.ndarray:
     """World position of a Transform's pivot: ``center`` once the Transform is applied."""
-    matrix = _transform_matrix(node.fields, node.ignored) @ before
+    matrix = before @ _transform_matrix(node.fields, node.ignored)
     center = node.fields.get("center", (0.0, 0.0, 0.0))
     if "center" in node.ignored:
         center = (0.0, 0.0, 0.0)
@@ -162,7 +162,7 @@ def _pivot(node: InventorNode, before: np.ndarray) -> np.ndarray:
 
 
 def _apply(matrix: np.ndarray, point: np.ndarray) -> np.ndarray:
-    p = np.append(point, 1.0) @ matrix
+    p = matrix @ np.append(point, 1.0)
     return p[:3] / p[3] if p[3] not in (0.0, 1.0) else p[:3]
 
 

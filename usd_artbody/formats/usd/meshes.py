@@ -19,7 +19,8 @@ once per instance) and returns world-space FaceSets:
   present, else the first in alphabetical order (with a :class:`UsdMeshWarning`).
 - **Cube, Sphere, Cylinder, Cone** are tessellated (below) and carry ``primitive = {"type",
   "size" | "radius" [, "height", "axis"], "matrix"}`` with ``matrix`` the 4x4 world matrix
-  (row-vector convention, as ``GfMatrix4d``), so a caller may keep them implicit.
+  (the package's column-vector convention, converted from ``GfMatrix4d`` by
+  :func:`usd_artbody.stage.matrices.from_gf`), so a caller may keep them implicit.
   Tessellation, in the prim's own space, by :mod:`usd_artbody.formats.tessellate` at its
   :data:`~usd_artbody.formats.tessellate.USD` resolution (Sphere poles on Z: 288 faces, 266
   points; Cylinder 72 faces, 50 points; Cone 48 faces, 26 points; Cube 6 quads).
@@ -49,6 +50,7 @@ from usd_artbody.formats import tessellate
 from usd_artbody.formats.names import unique_names
 from usd_artbody.formats.usd.assets import open_input_stage
 from usd_artbody.model.faceset import FaceSet, face_corners
+from usd_artbody.stage.matrices import from_gf
 
 _IMPLICIT = ("Cube", "Sphere", "Cylinder", "Cone")
 
@@ -144,11 +146,13 @@ def _open(
 
 
 def _world_matrix(cache: UsdGeom.XformCache, prim: Usd.Prim) -> np.ndarray:
-    return np.array(cache.GetLocalToWorldTransform(prim), dtype=np.float64).reshape(4, 4)
+    """The prim's column-vector local-to-world matrix."""
+    return from_gf(cache.GetLocalToWorldTransform(prim))
 
 
 def _to_world(points: np.ndarray, matrix: np.ndarray) -> np.ndarray:
-    return points @ matrix[:3, :3] + matrix[3, :3]
+    """Points (N, 3) through a column-vector matrix: ``(M @ p^T)^T``."""
+    return points @ matrix[:3, :3].T + matrix[:3, 3]
 
 
 class _Reader:
@@ -337,7 +341,7 @@ class _Reader:
             return None
         values, interpolation = found
         try:
-            values = values @ np.linalg.inv(linear).T
+            values = values @ np.linalg.inv(linear)  # inverse transpose: (L^-T n^T)^T = n L^-1
         except np.linalg.LinAlgError:
             self.notes.append(f"mesh {path}: singular world matrix; normals dropped")
             return None
