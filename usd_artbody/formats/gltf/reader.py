@@ -7,7 +7,7 @@ Conventions
 -----------
 - **Matrices** in this module are 4x4 in glTF's own *column-vector* convention:
   ``p' = M @ [x, y, z, 1]``, translation in the last column; a child's world matrix is
-  ``world[parent] @ local``. (FaceSet's ``primitive["matrix"]`` and USD use the transpose.)
+  ``world[parent] @ local`` (the package's convention; USD's Gf matrices are the transpose).
   A node's local matrix is its ``matrix``, else ``T @ R @ S`` from translation, rotation
   (unit quaternion ``x, y, z, w``) and scale.
 - **Which meshes**: the nodes of the default scene (``scene``, else the first scene, else every
