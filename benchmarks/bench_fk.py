@@ -10,8 +10,9 @@
 2. **End to end from each side's own animated stage.** UsdSkel: a Skeleton + SkelAnimation
    (time-sampled arrays), ``SkeletonQuery.ComputeJointSkelTransforms`` frame by frame. Ours: a
    body of the same tree whose joints carry ``xformOp:orient`` / ``xformOp:translate`` time
-   samples (written by ``animation.keys.write_samples``), read back per attribute (the
-   strongest spec's whole time-sample map in one call) and propagated.
+   samples (written by ``animation.keys.write_samples``), read back by
+   ``animation.keys.read_samples`` (per attribute, the strongest spec's whole time-sample map
+   in one ``GetInfo("timeSamples")`` call) and propagated by ``propagate_rigid_frames``.
 
 Both sides of a pair are timed by ``timing.measure`` (same warm-up and runs; median and best)
 and must agree (world rotation and position of every joint on sampled frames). Also timed, for
@@ -30,7 +31,7 @@ import numpy as np
 from pxr import Sdf, Usd, UsdGeom, UsdSkel, Vt
 from timing import machine, measure, pair, repeats, require
 
-from usd_artbody.animation.keys import write_samples
+from usd_artbody.animation.keys import read_samples, write_samples
 from usd_artbody.kinematics import fk
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import quat_normalize, quat_to_matrix
@@ -111,35 +112,16 @@ def our_stage(parents: np.ndarray, qxyzw: np.ndarray, t: np.ndarray) -> tuple[Us
     return stage, rig
 
 
-def time_samples(attr: Usd.Attribute) -> dict:
-    """The attribute's time samples from the strongest spec that has any (one call)."""
-    for spec in attr.GetPropertyStack(Usd.TimeCode.Default()):
-        if spec.HasInfo("timeSamples"):
-            return spec.GetInfo("timeSamples")
-    return {}
-
-
 def ours_from_stage(
-    stage: Usd.Stage, rig: Rig, parents: np.ndarray, frames: int
+    stage: Usd.Stage, rig: Rig, order: np.ndarray, frames: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Read every joint's orient/translate samples into (4, n, F) / (3, n, F) (joint ``jI`` in
-    column I, the order of *parents*), propagate."""
-    n = rig.count
-    q = np.empty((4, n, frames), dtype=np.float32)
-    t = np.empty((3, n, frames), dtype=np.float32)
-    for name, path in zip(rig.names, rig.paths, strict=True):
-        j = int(name[1:])
-        prim = stage.GetPrimAtPath(path)
-        qs = np.asarray(
-            Vt.QuatfArray(list(time_samples(prim.GetAttribute("xformOp:orient")).values()))
-        )
-        ts = np.asarray(
-            Vt.Vec3dArray(list(time_samples(prim.GetAttribute("xformOp:translate")).values()))
-        )
-        q[0, j] = qs[:, 3]
-        q[1:, j] = qs[:, :3].T
-        t[:, j] = ts.T
-    return fk.propagate_rigid(parents, q, t)
+    """Read every joint's orient/translate samples (``animation.keys.read_samples``: one
+    ``GetInfo("timeSamples")`` per attribute), propagate in the rig's joint order, and return
+    world (4, n, F) / (3, n, F) with joint ``jI`` in column I (``order``: rig index of each)."""
+    times, q, t = read_samples(stage, rig.paths)
+    require(len(times) == frames, f"read {len(times)} frames, wrote {frames}")
+    wq, wt = fk.propagate_rigid_frames(rig.parents, q.astype(np.float32), t.astype(np.float32))
+    return np.take(wq, order, axis=1), np.take(wt, order, axis=1)
 
 
 def usdskel_query(stage: Usd.Stage) -> UsdSkel.SkeletonQuery:
@@ -222,9 +204,10 @@ def main(argv: list[str] | None = None) -> int:
         return [skel_tf(f) for f in range(frames)]
 
     peer_b = measure(peer_stage, repeat=repeat)
-    ours_b = measure(lambda: ours_from_stage(stage, rig, parents, frames), repeat=repeat)
+    order = np.argsort([int(name[1:]) for name in rig.names])  # rig index of joint jI
+    ours_b = measure(lambda: ours_from_stage(stage, rig, order, frames), repeat=repeat)
     ref = peer_stage()
-    wq, wt = ours_from_stage(stage, rig, parents, frames)
+    wq, wt = ours_from_stage(stage, rig, order, frames)
     err_b = disagreement(wq, wt, [ref[f] for f in check], check)
     require(err_b < 1e-5, f"fk from stages: ours and UsdSkel disagree ({err_b:.2e})")
     ratio_b = pair(

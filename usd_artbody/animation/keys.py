@@ -6,7 +6,14 @@ back gives the same curves; a joint animated by plain time samples (no key attri
 from another tool) reads as linear keys at its samples.
 
 Writing goes through Sdf in one change block, values converted in bulk (``Vt`` arrays from
-numpy) and set with ``Sdf.Layer.SetTimeSample``.
+numpy) and set with ``Sdf.Layer.SetTimeSample``. Reading many samples
+(:func:`attribute_samples`, :func:`read_samples`) takes the resolved spec's whole
+time-sample map in one ``Sdf.AttributeSpec.GetInfo("timeSamples")`` call when no layer
+offset changes its times, else asks ``Usd.Attribute.Get`` per time. Measured per sample
+(2,000 samples of one attribute, 2-core machine under load, 2026-12-17): ``GetInfo`` 0.19 us
+(0.23 with the ``Vt`` array made from it), ``Usd.Attribute.GetTimeSamples`` alone 0.23 us,
+``Sdf.Layer.QueryTimeSample`` per time 0.43 us, ``Usd.AttributeQuery.Get`` 1.1 us,
+``Usd.Attribute.Get`` 1.2-6.9 us.
 """
 
 from __future__ import annotations
@@ -16,10 +23,11 @@ import contextlib
 import gc
 import itertools
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
+from typing import Any
 
 import numpy as np
-from pxr import Sdf, Usd, Vt
+from pxr import Sdf, Tf, Usd, Vt
 
 from usd_artbody.animation.interpolation import JointKeys, evaluate, usd_reproduces
 from usd_artbody.model import joint_types as jt
@@ -58,6 +66,114 @@ def read_keys(joint: Joint) -> JointKeys:
     ts = np.array(sorted(samples))
     vals = np.array([joint.dof_values(t) for t in ts]).reshape(len(ts), n)
     return JointKeys(ts, vals, ["linear"] * len(ts))
+
+
+_VT_ARRAYS = {
+    "quatf": Vt.QuatfArray,
+    "quatd": Vt.QuatdArray,
+    "quath": Vt.QuathArray,
+    "double3": Vt.Vec3dArray,
+    "float3": Vt.Vec3fArray,
+    "half3": Vt.Vec3hArray,
+}
+
+
+def _xyzw(values: Sequence[Any], quaternion: bool) -> np.ndarray:
+    """Gf quaternions as (x, y, z, w) rows, or Gf vectors as rows, float64."""
+    if quaternion:
+        return np.array([[*v.GetImaginary(), v.GetReal()] for v in values], dtype=np.float64)
+    return np.array([list(v) for v in values], dtype=np.float64)
+
+
+def attribute_samples(attr: Usd.Attribute) -> tuple[np.ndarray, np.ndarray] | None:
+    """The time samples of a quaternion or 3-vector attribute as the stage resolves them:
+    ``(times (F,), values (F, k))``, quaternions in ``Vt``'s order (x, y, z, w), float64; None
+    when it has no time samples (or is of another type).
+
+    When the value resolves to time samples (``Usd.Attribute.GetResolveInfo``) of a layer
+    whose offset to the stage is the identity, its whole time-sample map comes in one
+    ``Sdf.AttributeSpec.GetInfo("timeSamples")`` call; otherwise (a layer offset, value clips)
+    ``Usd.Attribute.Get`` is asked at each of the stage's sample times.
+    """
+    make = _VT_ARRAYS.get(str(attr.GetTypeName()))
+    if make is None:
+        return None
+    info = attr.GetResolveInfo()
+    source = info.GetSource()
+    if source == Usd.ResolveInfoSourceTimeSamples:
+        node = info.GetNode()
+        if node.mapToRoot.timeOffset.IsIdentity():
+            path = node.path.AppendProperty(attr.GetName())
+            stack = node.layerStack
+            for layer, offset in zip(stack.layers, stack.layerOffsets, strict=True):
+                spec = layer.GetAttributeAtPath(path)
+                if spec and spec.HasInfo("timeSamples"):
+                    if offset.IsIdentity():
+                        samples = spec.GetInfo("timeSamples")
+                        try:
+                            values = np.asarray(make(list(samples.values())), dtype=np.float64)
+                        except (TypeError, Tf.ErrorException):  # e.g. a blocked sample
+                            break
+                        times = np.fromiter(samples, dtype=np.float64, count=len(samples))
+                        return times, values.reshape(len(times), -1)
+                    break
+    elif source != Usd.ResolveInfoSourceValueClips:
+        return None  # a default, a block or nothing: no time samples
+    stage_times = attr.GetTimeSamples()
+    if not stage_times:
+        return None
+    values = _xyzw([attr.Get(t) for t in stage_times], make in _QUATS)
+    return np.asarray(stage_times, dtype=np.float64), values.reshape(len(stage_times), -1)
+
+
+_QUATS = (Vt.QuatfArray, Vt.QuatdArray, Vt.QuathArray)
+
+
+def read_samples(
+    stage: Usd.Stage,
+    joint_paths: Sequence[Sdf.Path | str],
+    rest_orient: np.ndarray | None = None,
+    rest_translate: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every joint's local transform at every time any of them is sampled: the inverse of
+    :func:`write_samples`.
+
+    Returns ``(times (F,), orient (F, n, 4) (w, x, y, z), translate (F, n, 3))``, float64. An
+    attribute sampled at other times than the union is evaluated there by ``Usd.Attribute.Get``
+    (USD's own interpolation); one without samples holds its default value, else the rest
+    value given (``(n, 4)`` / ``(n, 3)``), else identity. With no samples at all, F is 0.
+    """
+    n = len(joint_paths)
+    found = []
+    with _gc_paused():  # a Python object per sample is made and dropped (see _gc_paused)
+        for j, path in enumerate(joint_paths):
+            prim = stage.GetPrimAtPath(path)
+            for op in (ORIENT_OP, TRANSLATE_OP):
+                attr = prim.GetAttribute(op)
+                found.append((j, op == ORIENT_OP, attr, attribute_samples(attr) if attr else None))
+    sampled = [got[0] for *_, got in found if got is not None]
+    times = np.unique(np.concatenate(sampled)) if sampled else np.zeros(0)
+    q = np.empty((len(times), n, 4))
+    q[:] = [1.0, 0.0, 0.0, 0.0] if rest_orient is None else np.asarray(rest_orient)
+    t = np.zeros((len(times), n, 3))
+    if rest_translate is not None:
+        t[:] = np.asarray(rest_translate)
+    for j, is_orient, attr, got in found:
+        if got is not None and np.array_equal(got[0], times):
+            values = got[1]
+        elif got is not None:  # sampled elsewhere: USD interpolates
+            values = _xyzw([attr.Get(x) for x in times.tolist()], is_orient)
+        else:
+            default = attr.Get() if attr else None
+            if default is None:
+                continue
+            values = _xyzw([default], is_orient)
+        if is_orient:
+            q[:, j, 0] = values[:, 3]
+            q[:, j, 1:] = values[:, :3]
+        else:
+            t[:, j] = values
+    return times, q, t
 
 
 def sample_times(
