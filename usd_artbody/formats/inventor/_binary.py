@@ -258,10 +258,21 @@ class BinaryParser:
                 start,
             )
         ignored: set[str] = set()
-        spec_fields, values, data = spec.fields, node.fields, self.data
+        spec_fields, values, data, strings = spec.fields, node.fields, self.data, self._strings
         for _ in range(count):
             at = self.pos
-            name = self.string("a field name")
+            # the field name, inline (this loop runs for every field of every node): a
+            # length word and padded bytes; anything unusual goes through string()
+            try:
+                (length,) = _U32.unpack_from(data, at)
+            except struct.error:
+                length = -1
+            name_or_none = strings.get(data[at + 4 : at + 4 + length]) if length > 0 else None
+            if name_or_none is not None and at + 4 + length <= len(data):
+                name = name_or_none
+                self.pos = at + 4 + ((length + 3) & ~3)
+            else:
+                name = self.string("a field name")
             ftype = spec_fields.get(name)
             if ftype is None:
                 raise self.error(f"{node_type} has no field {name!r}", at)

@@ -137,6 +137,37 @@ def _uniform_faces(index: np.ndarray) -> int:
     return k
 
 
+def uniform_corners(
+    index: np.ndarray | None, ncoords: int, k: int = 0
+) -> tuple[int, np.ndarray] | None:
+    """``(k, corners (F * k,))`` of an index stream of k-vertex faces (k >= 3) each ended by
+    -1, every index in ``[0, ncoords)``; None when the stream is anything else (then the
+    general code reads it, and reports what is wrong). ``k``: the face size to expect (0: the
+    stream's first face's).
+
+    A fast path for the common well-formed shape: a few numpy calls, where the general code
+    (:func:`indexed_face_set`, :func:`bind`) makes some twenty for the same answer.
+    """
+    if index is None or index.dtype != np.int32 or len(index) < 4:
+        return None
+    if not k:
+        hits = np.flatnonzero(index[:64] == -1)
+        if not len(hits):
+            return None
+        k = int(hits[0])
+    if k < 3 or len(index) % (k + 1):
+        return None
+    grid = index.reshape(-1, k + 1)
+    corners = grid[:, :k]
+    # every separator -1 (0xFFFFFFFF, the largest unsigned word), every corner in range
+    # (negative corners fail as huge unsigned ones)
+    if np.minimum.reduce(grid[:, k].view(np.uint32)) != 0xFFFFFFFF:
+        return None
+    if np.maximum.reduce(corners.view(np.uint32), axis=None) >= ncoords:
+        return None
+    return k, corners.ravel()
+
+
 def indexed_face_set(coord_index: np.ndarray, ncoords: int) -> Topology:
     """Faces of an IndexedFaceSet."""
     index = np.asarray(coord_index)

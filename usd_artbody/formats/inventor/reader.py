@@ -90,7 +90,7 @@ from usd_artbody.formats import tessellate
 from usd_artbody.formats.inventor import _shapes as shapes
 from usd_artbody.formats.inventor._ascii import AsciiParser
 from usd_artbody.formats.inventor._binary import BinaryParser
-from usd_artbody.formats.inventor._nodes import SHAPE_TYPES
+from usd_artbody.formats.inventor._nodes import BUILTIN, SHAPE_TYPES
 from usd_artbody.formats.inventor._tree import (
     MAX_DEPTH,
     InventorError,
@@ -526,6 +526,22 @@ _SKIP_REASONS = {
 }
 
 
+_HOLDS_NODES: dict[str, bool] = {}
+
+
+def _may_hold_nodes(node: InventorNode) -> bool:
+    """False when the node's type is built in and has no SFNode/MFNode field (most nodes), so
+    its field values need no scan for nodes."""
+    if not node.builtin:
+        return True
+    known = _HOLDS_NODES.get(node.type)
+    if known is None:
+        spec = BUILTIN.get(node.type)
+        known = spec is None or any(t in ("SFNode", "MFNode") for t in spec.fields.values())
+        _HOLDS_NODES[node.type] = known
+    return known
+
+
 def _det3(m: np.ndarray) -> float:
     """Determinant of the upper-left 3x3 block (plain floats: cheaper than numpy for one)."""
     (a, b, c), (d, e, f), (g, h, i) = m[:3, :3].tolist()
@@ -630,17 +646,21 @@ class _Traversal:
         memo: dict[int, tuple[int, int]] = {}
 
         def expand(node: InventorNode) -> tuple[int, int]:
+            holds = node.fields and _may_hold_nodes(node)
+            if not node.children and not holds:  # a leaf: nothing to memoise
+                return (1, 1 if node.type in SHAPE_TYPES else 0)
             known = memo.get(id(node))
             if known is not None:
                 return known
             memo[id(node)] = (1, 0)  # provisional, in case of a cycle
             visits, shapes_ = 1, 1 if node.type in SHAPE_TYPES else 0
             parts = []
-            for value in node.fields.values():
-                if isinstance(value, InventorNode):
-                    parts.append(value)
-                elif isinstance(value, list):  # MFNode
-                    parts.extend(v for v in value if isinstance(v, InventorNode))
+            if holds:
+                for value in node.fields.values():
+                    if isinstance(value, InventorNode):
+                        parts.append(value)
+                    elif isinstance(value, list):  # MFNode
+                        parts.extend(v for v in value if isinstance(v, InventorNode))
             for child in (*node.children, *parts):
                 v, n = expand(child)
                 visits, shapes_ = visits + v, shapes_ + n
@@ -1133,6 +1153,10 @@ class _Traversal:
                 material_binding = vf.get("materialBinding", "OVERALL")
         ncoords = len(coords)
         t = node.type
+        if t == "IndexedFaceSet" and self._plain_face_set(
+            node, state, path, names, coords, normals, normal_binding, diffuse, material_binding
+        ):
+            return
         try:
             if t == "IndexedFaceSet":
                 topo = shapes.indexed_face_set(_array(node, "coordIndex", np.zeros(0)), ncoords)
@@ -1185,15 +1209,84 @@ class _Traversal:
             color_values = _keep(color_values, keep, corner_keep)
         if len(topo.counts) == 0:
             return
+        self._emit(
+            node,
+            state,
+            path,
+            names,
+            coords,
+            topo.counts,
+            topo.corner_coord,
+            normal_values,
+            color_values,
+            diffuse,
+        )
+
+    def _plain_face_set(
+        self,
+        node: InventorNode,
+        state: _State,
+        path: list[str],
+        names: _Names,
+        coords: np.ndarray,
+        normals: np.ndarray,
+        normal_binding: str,
+        diffuse: np.ndarray,
+        material_binding: str,
+    ) -> bool:
+        """The common IndexedFaceSet in a few numpy calls: k-gons each ended by -1, indices in
+        range, one material (OVERALL), normals absent or PER_VERTEX_INDEXED through a
+        ``normalIndex`` laid out as ``coordIndex``. Emits its FaceSet and returns True, or
+        returns False (nothing done) for anything else, which the general code reads."""
+        if node.ignored or shapes.canonical_binding(material_binding, "OVERALL") != "OVERALL":
+            return False
+        f = node.fields
+        coord_index = f.get("coordIndex")
+        found = shapes.uniform_corners(coord_index, len(coords))
+        if found is None:
+            return False
+        k, corner = found
+        normal_values = None
+        if len(normals):
+            if shapes.canonical_binding(normal_binding, "PER_VERTEX_INDEXED") != (
+                "PER_VERTEX_INDEXED"
+            ):
+                return False
+            normal_index = _index_field(node, "normalIndex")
+            if normal_index is None or len(normal_index) != len(coord_index):
+                return False
+            found = shapes.uniform_corners(normal_index, len(normals), k)
+            if found is None:
+                return False
+            normal_values = shapes.Bound(np.asarray(normals)[found[1]], "faceVarying")
+        counts = np.full(len(corner) // k, k, dtype=np.int32)
+        self._emit(node, state, path, names, coords, counts, corner, normal_values, None, diffuse)
+        return True
+
+    def _emit(
+        self,
+        node: InventorNode,
+        state: _State,
+        path: list[str],
+        names: _Names,
+        coords: np.ndarray,
+        counts: np.ndarray,
+        corner_coord: np.ndarray,
+        normal_values: shapes.Bound | None,
+        color_values: shapes.Bound | None,
+        diffuse: np.ndarray,
+    ) -> None:
+        """Make the FaceSet of a shape's kept faces: only the points its faces use."""
+        ncoords = len(coords)
         used = np.zeros(ncoords, dtype=bool)
-        used[topo.corner_coord] = True
+        used[corner_coord] = True
         if used.all():
             points = coords
-            indices = topo.corner_coord
+            indices = corner_coord
         else:
             remap = np.cumsum(used) - 1
             points = np.asarray(coords)[used]
-            indices = remap[topo.corner_coord]
+            indices = remap[corner_coord]
         world = self._world(node, path, state, points)
         normals_out, normals_interp = self._spread(normal_values, indices, len(points))
         if normals_out is not None:
@@ -1212,7 +1305,7 @@ class _Traversal:
             FaceSet(
                 name=name,
                 points=world,
-                face_vertex_counts=topo.counts,
+                face_vertex_counts=counts,
                 face_vertex_indices=indices,
                 color=color,
                 normals=normals_out,
