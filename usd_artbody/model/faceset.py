@@ -17,6 +17,24 @@ _INTERPOLATIONS = ("constant", "uniform", "vertex", "faceVarying")
 _ORIENTATIONS = ("rightHanded", "leftHanded")
 
 
+_SMALL = 256
+"""Arrays up to this size are checked with Python's ``min``/``max`` on ``tolist()``: a numpy
+reduction's call overhead (1.5-2 us) is more than the work (a reader makes many small
+shapes)."""
+
+
+def index_outside(index: np.ndarray, n: int) -> bool:
+    """True when some entry of a non-empty integer array is negative or >= *n*."""
+    if index.size <= _SMALL:
+        values = index.ravel().tolist()
+        return min(values) < 0 or max(values) >= n
+    if index.dtype.kind == "i" and index.dtype.itemsize in (4, 8):
+        # one reduction: an unsigned view turns negative entries into huge ones
+        unsigned = np.ascontiguousarray(index).view(f"u{index.dtype.itemsize}")
+        return bool(np.maximum.reduce(unsigned, axis=None) >= n)
+    return bool(index.min() < 0 or index.max() >= n)
+
+
 @dataclass(eq=False, repr=False)
 class FaceSet:
     """A polygon mesh in world space, with its colour and provenance.
@@ -88,17 +106,23 @@ class FaceSet:
         if self.color is not None:
             r, g, b = (float(c) for c in self.color)
             self.color = (r, g, b)
-        if int(self.face_vertex_counts.sum(dtype=np.int64)) != len(self.face_vertex_indices):
+        counts = self.face_vertex_counts
+        if counts.size <= _SMALL:  # Python's sum/min beat numpy's call overhead here
+            listed = counts.tolist()
+            total, smallest = sum(listed), min(listed, default=3)
+        else:
+            total, smallest = int(counts.sum(dtype=np.int64)), int(counts.min(initial=3))
+        if total != len(self.face_vertex_indices):
             raise ValueError(
                 f"FaceSet {self.name!r}: face vertex counts add up to "
                 f"{int(self.face_vertex_counts.sum(dtype=np.int64))}, "
                 f"but there are {len(self.face_vertex_indices)} indices"
             )
-        if len(self.face_vertex_counts) and self.face_vertex_counts.min() < 3:
+        if smallest < 3:
             raise ValueError(f"FaceSet {self.name!r}: a face has fewer than 3 vertices")
-        if len(self.face_vertex_indices) and np.maximum.reduce(
-            self.face_vertex_indices.view(np.uint32)  # negative entries become huge
-        ) >= len(self.points):
+        if len(self.face_vertex_indices) and index_outside(
+            self.face_vertex_indices, len(self.points)
+        ):
             raise ValueError(f"FaceSet {self.name!r}: a face vertex index is out of range")
         if self.orientation not in _ORIENTATIONS:
             raise ValueError(f"FaceSet {self.name!r}: orientation {self.orientation!r}")

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from usd_artbody.model.faceset import index_outside
+
 
 class ShapeError(ValueError):
     """A shape's fields are inconsistent; the reader turns it into an InventorError."""
@@ -96,14 +98,8 @@ class Topology:
 
 
 def _outside(index: np.ndarray, n: int) -> bool:
-    """True when some entry of an integer array is negative or >= n: one reduction, as an
-    unsigned view turns negative entries into huge ones (robotcop's 90 shapes run this check
-    several times each)."""
-    if not len(index):
-        return False
-    if index.dtype.kind == "i" and index.dtype.itemsize in (4, 8):
-        return bool(np.maximum.reduce(index.view(f"u{index.dtype.itemsize}"), axis=None) >= n)
-    return bool(index.min() < 0 or index.max() >= n)
+    """True when some entry of an integer array is negative or >= n."""
+    return bool(len(index)) and index_outside(index, n)
 
 
 def _check_coords(coords: np.ndarray, ncoords: int, what: str) -> None:
@@ -151,21 +147,23 @@ def uniform_corners(
     if index is None or index.dtype != np.int32 or len(index) < 4:
         return None
     if not k:
-        hits = np.flatnonzero(index[:64] == -1)
-        if not len(hits):
+        head = index[:64].tolist()
+        if -1 not in head:
             return None
-        k = int(hits[0])
+        k = head.index(-1)
     if k < 3 or len(index) % (k + 1):
         return None
     grid = index.reshape(-1, k + 1)
-    corners = grid[:, :k]
-    # every separator -1 (0xFFFFFFFF, the largest unsigned word), every corner in range
-    # (negative corners fail as huge unsigned ones)
-    if np.minimum.reduce(grid[:, k].view(np.uint32)) != 0xFFFFFFFF:
+    separators = grid[:, k]
+    if len(separators) <= 64:
+        if any(v != -1 for v in separators.tolist()):
+            return None
+    elif np.minimum.reduce(separators.view(np.uint32)) != 0xFFFFFFFF:  # all -1
         return None
-    if np.maximum.reduce(corners.view(np.uint32), axis=None) >= ncoords:
+    corners = grid[:, :k].ravel()
+    if index_outside(corners, ncoords):
         return None
-    return k, corners.ravel()
+    return k, corners
 
 
 def indexed_face_set(coord_index: np.ndarray, ncoords: int) -> Topology:
