@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -88,3 +90,48 @@ def test_primvar_sizes(interpolation, count):
 def test_repr_is_short():
     text = repr(square_and_triangle())
     assert text == ("FaceSet(name='mixed', points=6, faces=2, triangles=3, node_path='')")
+
+
+_MODELS = Path("/usr/share/inventor/data/models")
+
+
+@pytest.mark.skipif(not _MODELS.is_dir(), reason="needs Debian's inventor-data")
+def test_plain_face_set_fast_path_equals_the_general_code(monkeypatch) -> None:
+    """The reader's fast path for plain IndexedFaceSets gives the FaceSets the general code
+    gives (every field, exactly), over SGI's sample models, ASCII and binary; and it is taken
+    (robotcop's 90 shapes)."""
+    import warnings
+
+    from usd_artbody.formats.inventor import reader
+
+    files = sorted([*_MODELS.glob("*.iv"), *(_MODELS / "robots").glob("*.iv")])
+    taken = []
+    fast = reader._Traversal._plain_face_set
+
+    def counting(self, *args, **kwargs):
+        done = fast(self, *args, **kwargs)
+        taken.append(done)
+        return done
+
+    def load_all() -> list:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return [reader.load_inventor(f) for f in files]
+
+    monkeypatch.setattr(reader._Traversal, "_plain_face_set", counting)
+    with_fast = load_all()
+    assert sum(taken) >= 90
+    monkeypatch.setattr(reader._Traversal, "_plain_face_set", lambda self, *a, **k: False)
+    general = load_all()
+    for f, ours, theirs in zip(files, with_fast, general, strict=True):
+        assert len(ours) == len(theirs), f
+        for a, b in zip(ours, theirs, strict=True):
+            assert a.name == b.name and a.node_path == b.node_path, f
+            assert a.color == b.color and a.orientation == b.orientation, f
+            for attr in ("points", "face_vertex_counts", "face_vertex_indices", "normals"):
+                x, y = getattr(a, attr), getattr(b, attr)
+                assert (x is None) == (y is None), (f, attr)
+                if x is not None:
+                    np.testing.assert_array_equal(x, y, err_msg=f"{f}: {attr}")
+            assert a.normals_interpolation == b.normals_interpolation, f
+            assert a.colors_interpolation == b.colors_interpolation, f
