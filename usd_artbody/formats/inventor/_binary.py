@@ -105,7 +105,9 @@ class BinaryParser:
         self.pos = body_start
         self.v21 = version == "2.1"
         self.defs: dict[str, InventorNode] = {}
-        self.path: list[str] = []
+        # the node path being read, for messages: (type, sibling index, field or None) per
+        # level, formatted only when a message needs it
+        self.path: list[tuple[str, int, str | None]] = []
         self.skipped: dict[str, str] = {}
         self._strings: dict[bytes, str] = {}
 
@@ -114,8 +116,11 @@ class BinaryParser:
     def error(self, message: str, pos: int | None = None) -> InventorError:
         """An InventorError at byte ``pos`` naming the node being read."""
         at = self.pos if pos is None else pos
-        return InventorError(
-            message, self.source, f"byte {at}", "/".join(self.path) or "(top level)"
+        return InventorError(message, self.source, f"byte {at}", self._path_text() or "(top level)")
+
+    def _path_text(self) -> str:
+        return "/".join(
+            child_segment(t, i) if f is None else field_segment(f, t) for t, i, f in self.path
         )
 
     def _need(self, nbytes: int, what: str) -> None:
@@ -215,9 +220,7 @@ class BinaryParser:
         sibling_counts[node_type] = index + 1
         if len(self.path) >= MAX_DEPTH:
             raise self.error(f"nodes nested deeper than {MAX_DEPTH} levels", start)
-        self.path.append(
-            child_segment(node_type, index) if field is None else field_segment(field, node_type)
-        )
+        self.path.append((node_type, index, field))
         try:
             node = self._parse_body(node_type, start)
         finally:
@@ -231,7 +234,11 @@ class BinaryParser:
         spec = BUILTIN.get(node_type)
         node = InventorNode(node_type, location=f"byte {start}", source=self.source)
         if self.v21:
-            flags = self.u32("the node flags")
+            try:
+                (flags,) = _U32.unpack_from(self.data, self.pos)
+                self.pos += 4
+            except struct.error:
+                flags = self.u32("the node flags")
             if flags & _FLAG_ENGINE:
                 raise self.error(f"engine {node_type!r}: engines are not supported", start)
             if flags & ~(_FLAG_ENGINE | _FLAG_GROUP):
@@ -243,7 +250,11 @@ class BinaryParser:
             count, fieldflags = 0, 0  # V2.0 writes no fields word for field-less types
         else:
             word_at = self.pos
-            word = self.u32("the fields word")
+            try:
+                (word,) = _U32.unpack_from(self.data, word_at)
+                self.pos = word_at + 4
+            except struct.error:
+                word = self.u32("the fields word")
             count, fieldflags = word & 0xFF, (word >> 8) & 0xFF
             if word >> 16 or fieldflags & ~_NOT_BUILTIN:
                 raise self.error(f"bad fields word 0x{word:08x} for {node_type}", word_at)
@@ -311,7 +322,7 @@ class BinaryParser:
         self.parse_node({}, allow_null=False, field=f"{field_name}=")
         self.string("the name of the connected output")
         warnings.warn(
-            f"{self.source}:byte {at}: {'/'.join(self.path)}: connection of field "
+            f"{self.source}:byte {at}: {self._path_text()}: connection of field "
             f"{field_name!r} ignored; its written value is used",
             InventorWarning,
             stacklevel=2,
