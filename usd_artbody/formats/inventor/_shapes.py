@@ -156,7 +156,7 @@ def uniform_corners(
     grid = index.reshape(-1, k + 1)
     separators = grid[:, k]
     if len(separators) <= 64:
-        if any(v != -1 for v in separators.tolist()):
+        if separators.tolist().count(-1) != len(separators):
             return None
     elif np.minimum.reduce(separators.view(np.uint32)) != 0xFFFFFFFF:  # all -1
         return None
