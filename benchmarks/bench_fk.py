@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     require(err_b < 1e-5, f"fk from stages: ours and UsdSkel disagree ({err_b:.2e})")
     ratio_b = pair(
         "2. end to end from each side's animated stage (SkeletonQuery.ComputeJointSkelTransforms "
-        "vs reading our time samples + propagate_rigid)",
+        "vs keys.read_samples + propagate_rigid_frames)",
         ours_b,
         peer_b,
         "UsdSkel",
