@@ -17,6 +17,24 @@ _INTERPOLATIONS = ("constant", "uniform", "vertex", "faceVarying")
 _ORIENTATIONS = ("rightHanded", "leftHanded")
 
 
+_SMALL = 256
+"""Arrays up to this size are checked with Python's ``min``/``max`` on ``tolist()``: a numpy
+reduction's call overhead (1.5-2 us) is more than the work (a reader makes many small
+shapes)."""
+
+
+def index_outside(index: np.ndarray, n: int) -> bool:
+    """True when some entry of a non-empty integer array is negative or >= *n*."""
+    if index.size <= _SMALL:
+        values = index.ravel().tolist()
+        return min(values) < 0 or max(values) >= n
+    if index.dtype.kind == "i" and index.dtype.itemsize in (4, 8):
+        # one reduction: an unsigned view turns negative entries into huge ones
+        unsigned = np.ascontiguousarray(index).view(f"u{index.dtype.itemsize}")
+        return bool(np.maximum.reduce(unsigned, axis=None) >= n)
+    return bool(index.min() < 0 or index.max() >= n)
+
+
 @dataclass(eq=False, repr=False)
 class FaceSet:
     """A polygon mesh in world space, with its colour and provenance.
@@ -50,8 +68,9 @@ class FaceSet:
     primitive
         For meshes tessellated from an implicit shape, what the shape was, e.g.
         ``{"type": "Sphere", "radius": 1.0, "matrix": M}`` with ``M`` the 4x4 world matrix in
-        row-vector convention (``p_world = [p, 1] @ M``, as in USD), so a caller may keep it as
-        an implicit USD prim; None for ordinary meshes.
+        the package's column-vector convention (``p_world = M @ [p, 1]``; USD's transpose,
+        converted by :mod:`usd_artbody.stage.matrices` where it is written), so a caller may
+        keep it as an implicit USD prim; None for ordinary meshes.
     colors
         Per-face or per-vertex colours, shaped (K, 3), or None when one ``color`` covers the
         mesh.
@@ -87,16 +106,22 @@ class FaceSet:
         if self.color is not None:
             r, g, b = (float(c) for c in self.color)
             self.color = (r, g, b)
-        if int(self.face_vertex_counts.sum(dtype=np.int64)) != len(self.face_vertex_indices):
+        counts = self.face_vertex_counts
+        if counts.size <= _SMALL:  # Python's sum/min beat numpy's call overhead here
+            listed = counts.tolist()
+            total, smallest = sum(listed), min(listed, default=3)
+        else:
+            total, smallest = int(counts.sum(dtype=np.int64)), int(counts.min(initial=3))
+        if total != len(self.face_vertex_indices):
             raise ValueError(
                 f"FaceSet {self.name!r}: face vertex counts add up to "
                 f"{int(self.face_vertex_counts.sum(dtype=np.int64))}, "
                 f"but there are {len(self.face_vertex_indices)} indices"
             )
-        if len(self.face_vertex_counts) and self.face_vertex_counts.min() < 3:
+        if smallest < 3:
             raise ValueError(f"FaceSet {self.name!r}: a face has fewer than 3 vertices")
-        if len(self.face_vertex_indices) and (
-            self.face_vertex_indices.min() < 0 or self.face_vertex_indices.max() >= len(self.points)
+        if len(self.face_vertex_indices) and index_outside(
+            self.face_vertex_indices, len(self.points)
         ):
             raise ValueError(f"FaceSet {self.name!r}: a face vertex index is out of range")
         if self.orientation not in _ORIENTATIONS:
@@ -187,14 +212,14 @@ class FaceSet:
         m = np.asarray(linear, dtype=np.float64).reshape(3, 3)
         normals = self.normals
         if normals is not None:
-            n = normals @ np.linalg.inv(m)  # row vectors: (M^-T n^T)^T = n M^-1
+            n = normals @ np.linalg.inv(m)  # inverse transpose on (N, 3): (M^-T n^T)^T = n M^-1
             length = np.linalg.norm(n, axis=1, keepdims=True)
             normals = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
         primitive = self.primitive
         if primitive is not None and primitive.get("matrix") is not None:
             world = np.eye(4)
-            world[:3, :3] = m.T  # the primitive's matrix takes row vectors
-            primitive = {**primitive, "matrix": np.asarray(primitive["matrix"]) @ world}
+            world[:3, :3] = m
+            primitive = {**primitive, "matrix": world @ np.asarray(primitive["matrix"])}
         orientation = self.orientation
         if np.linalg.det(m) < 0:
             orientation = "leftHanded" if orientation == "rightHanded" else "rightHanded"

@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from usd_artbody.model.faceset import index_outside
+
 
 class ShapeError(ValueError):
     """A shape's fields are inconsistent; the reader turns it into an InventorError."""
@@ -95,8 +97,13 @@ class Topology:
         )
 
 
+def _outside(index: np.ndarray, n: int) -> bool:
+    """True when some entry of an integer array is negative or >= n."""
+    return bool(len(index)) and index_outside(index, n)
+
+
 def _check_coords(coords: np.ndarray, ncoords: int, what: str) -> None:
-    if len(coords) and (coords.min() < 0 or coords.max() >= ncoords):
+    if _outside(coords, ncoords):
         bad = coords[(coords < 0) | (coords >= ncoords)][0]
         raise ShapeError(f"{what} {int(bad)} is out of range (there are {ncoords} coordinates)")
 
@@ -124,6 +131,39 @@ def _uniform_faces(index: np.ndarray) -> int:
     if not (grid[:, k] == -1).all() or grid[:, :k].min() < 0:
         return 0
     return k
+
+
+def uniform_corners(
+    index: np.ndarray | None, ncoords: int, k: int = 0
+) -> tuple[int, np.ndarray] | None:
+    """``(k, corners (F * k,))`` of an index stream of k-vertex faces (k >= 3) each ended by
+    -1, every index in ``[0, ncoords)``; None when the stream is anything else (then the
+    general code reads it, and reports what is wrong). ``k``: the face size to expect (0: the
+    stream's first face's).
+
+    A fast path for the common well-formed shape: a few numpy calls, where the general code
+    (:func:`indexed_face_set`, :func:`bind`) makes some twenty for the same answer.
+    """
+    if index is None or index.dtype != np.int32 or len(index) < 4:
+        return None
+    if not k:
+        head = index[:64].tolist()
+        if -1 not in head:
+            return None
+        k = head.index(-1)
+    if k < 3 or len(index) % (k + 1):
+        return None
+    grid = index.reshape(-1, k + 1)
+    separators = grid[:, k]
+    if len(separators) <= 64:
+        if separators.tolist().count(-1) != len(separators):
+            return None
+    elif np.minimum.reduce(separators.view(np.uint32)) != 0xFFFFFFFF:  # all -1
+        return None
+    corners = grid[:, :k].ravel()
+    if index_outside(corners, ncoords):
+        return None
+    return k, corners
 
 
 def indexed_face_set(coord_index: np.ndarray, ncoords: int) -> Topology:
@@ -289,7 +329,7 @@ def canonical_binding(value: str, default: str) -> str:
 
 
 def _take(values: np.ndarray, index: np.ndarray, what: str) -> np.ndarray:
-    if len(index) and (index.min() < 0 or index.max() >= len(values)):
+    if _outside(index, len(values)):
         bad = index[(index < 0) | (index >= len(values))][0]
         raise ShapeError(f"{what} {int(bad)} is out of range (there are {len(values)})")
     return values[index]

@@ -12,10 +12,12 @@ unknown node with an ``alternateRep``).
 
 Conventions
 -----------
-- **Matrices** are 4x4 in row-vector convention, as in Inventor's ``SbMatrix`` and USD's
-  ``GfMatrix4d``: ``[x, y, z, 1] @ M``, translation in the last row; a child's local matrix
-  ``L`` composes as ``L @ M_parent``. ``Transform`` is ``T C R SR S SR^-1 C^-1`` in
-  column-vector terms, i.e. ``C^-1 SR^-1 S SR R C T`` applied left to right here.
+- **Matrices** are 4x4 in the package's column-vector convention: ``M @ [x, y, z, 1]``,
+  translation in the last column; a child's local matrix ``L`` composes as
+  ``M_parent @ L``. ``Transform`` is ``T C R SR S SR^-1 C^-1``. Inventor's own ``SbMatrix``
+  (the ``matrix`` fields of ``MatrixTransform`` and ``MultipleCopy``) takes row vectors, so
+  those values are transposed where they are read; USD's ``GfMatrix4d`` is reached only
+  through :mod:`usd_artbody.stage.matrices`.
 - **Traversal state** (coordinates, normals, bindings, material, shape hints, transform,
   label) flows from a node to its later siblings and their subtrees. ``Separator`` (also
   ``Annotation``, ``Selection``, ``LocateHighlight``, ``WWWAnchor``, each element of ``Array``
@@ -88,7 +90,7 @@ from usd_artbody.formats import tessellate
 from usd_artbody.formats.inventor import _shapes as shapes
 from usd_artbody.formats.inventor._ascii import AsciiParser
 from usd_artbody.formats.inventor._binary import BinaryParser
-from usd_artbody.formats.inventor._nodes import SHAPE_TYPES
+from usd_artbody.formats.inventor._nodes import BUILTIN, SHAPE_TYPES
 from usd_artbody.formats.inventor._tree import (
     MAX_DEPTH,
     InventorError,
@@ -276,7 +278,7 @@ def traverse_inventor(
         Called as ``visit(node, node_path, matrix)`` when the traversal reaches ``node``,
         before it is applied (parents before children, in traversal order): ``node_path``
         is the path FaceSets use (see the module docstring), ``matrix`` the 4x4 world matrix
-        in effect there (row-vector convention; read-only, do not modify). A node reached
+        in effect there (column-vector convention; read-only, do not modify). A node reached
         several times (``USE``, ``Array``...) is visited once per path.
 
     Returns
@@ -360,7 +362,7 @@ class _State:
 
 def _translation(t: Any) -> np.ndarray:
     m = np.eye(4)
-    m[3, :3] = t
+    m[:3, 3] = t
     return m
 
 
@@ -369,7 +371,7 @@ def _scale(s: Any) -> np.ndarray:
 
 
 def _rotation(rotation: Any) -> np.ndarray:
-    """Row-vector matrix of an SFRotation (axis x y z, angle in radians)."""
+    """Column-vector matrix of an SFRotation (axis x y z, angle in radians)."""
     x, y, z, angle = (float(v) for v in rotation)
     norm = np.sqrt(x * x + y * y + z * z)
     m = np.eye(4)
@@ -385,12 +387,12 @@ def _rotation(rotation: Any) -> np.ndarray:
             [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
         ]
     )
-    m[:3, :3] = column.T
+    m[:3, :3] = column
     return m
 
 
 def _transform_matrix(fields: dict[str, Any], ignored: frozenset[str]) -> np.ndarray:
-    """Local matrix of a Transform node (row-vector convention)."""
+    """Local matrix of a Transform node: ``T C R SR S SR^-1 C^-1`` (column vectors)."""
 
     def get(name: str, default: Any) -> Any:
         return default if name in ignored else fields.get(name, default)
@@ -402,13 +404,13 @@ def _transform_matrix(fields: dict[str, Any], ignored: frozenset[str]) -> np.nda
     center = np.asarray(get("center", (0.0, 0.0, 0.0)), dtype=np.float64)
     sr = _rotation(scale_orientation)
     return (
-        _translation(-center)
-        @ sr.T
-        @ _scale(scale)
-        @ sr
-        @ _rotation(rotation)
+        _translation(translation)
         @ _translation(center)
-        @ _translation(translation)
+        @ _rotation(rotation)
+        @ sr
+        @ _scale(scale)
+        @ sr.T
+        @ _translation(-center)
     )
 
 
@@ -524,6 +526,22 @@ _SKIP_REASONS = {
 }
 
 
+_HOLDS_NODES: dict[str, bool] = {}
+
+
+def _may_hold_nodes(node: InventorNode) -> bool:
+    """False when the node's type is built in and has no SFNode/MFNode field (most nodes), so
+    its field values need no scan for nodes."""
+    if not node.builtin:
+        return True
+    known = _HOLDS_NODES.get(node.type)
+    if known is None:
+        spec = BUILTIN.get(node.type)
+        known = spec is None or any(t in ("SFNode", "MFNode") for t in spec.fields.values())
+        _HOLDS_NODES[node.type] = known
+    return known
+
+
 def _det3(m: np.ndarray) -> float:
     """Determinant of the upper-left 3x3 block (plain floats: cheaper than numpy for one)."""
     (a, b, c), (d, e, f), (g, h, i) = m[:3, :3].tolist()
@@ -537,11 +555,20 @@ def _packed_colors(rgba: np.ndarray) -> np.ndarray:
     return np.stack(channels, axis=1).astype(np.float32) / np.float32(255.0)
 
 
+_COLOR_TEXT: dict[tuple[float, ...], tuple[float, float, float]] = {}
+
+
 def _color(rgb: Any) -> tuple[float, float, float]:
     """A colour as the shortest decimals that give its float32 components back (0.8, not
-    0.800000011920929)."""
-    r, g, b = (float(str(np.float32(c))) for c in rgb)
-    return (r, g, b)
+    0.800000011920929); memoised, since a file reuses a few materials for many shapes."""
+    key = tuple(np.asarray(rgb, dtype=np.float32)[:3].tolist())
+    known = _COLOR_TEXT.get(key)
+    if known is None:
+        r, g, b = (float(str(np.float32(c))) for c in key)
+        known = (r, g, b)
+        if len(_COLOR_TEXT) < 4096:
+            _COLOR_TEXT[key] = known
+    return known
 
 
 def _index_field(node: InventorNode, name: str) -> np.ndarray | None:
@@ -619,17 +646,21 @@ class _Traversal:
         memo: dict[int, tuple[int, int]] = {}
 
         def expand(node: InventorNode) -> tuple[int, int]:
+            holds = node.fields and _may_hold_nodes(node)
+            if not node.children and not holds:  # a leaf: nothing to memoise
+                return (1, 1 if node.type in SHAPE_TYPES else 0)
             known = memo.get(id(node))
             if known is not None:
                 return known
             memo[id(node)] = (1, 0)  # provisional, in case of a cycle
             visits, shapes_ = 1, 1 if node.type in SHAPE_TYPES else 0
             parts = []
-            for value in node.fields.values():
-                if isinstance(value, InventorNode):
-                    parts.append(value)
-                elif isinstance(value, list):  # MFNode
-                    parts.extend(v for v in value if isinstance(v, InventorNode))
+            if holds:
+                for value in node.fields.values():
+                    if isinstance(value, InventorNode):
+                        parts.append(value)
+                    elif isinstance(value, list):  # MFNode
+                        parts.extend(v for v in value if isinstance(v, InventorNode))
             for child in (*node.children, *parts):
                 v, n = expand(child)
                 visits, shapes_ = visits + v, shapes_ + n
@@ -799,7 +830,7 @@ class _Traversal:
                 for k1 in range(n[0]):
                     copy = state.copy()
                     t = offset + k1 * seps[0] + k2 * seps[1] + k3 * seps[2]
-                    copy.matrix = _translation(t) @ state.matrix
+                    copy.matrix = state.matrix @ _translation(t)
                     self._children(node.children, copy, [*path, f"element[{element}]"], inner)
                     element += 1
 
@@ -810,7 +841,7 @@ class _Traversal:
         inner = self._group_names(node, names)
         for i, m in enumerate(np.asarray(matrices, dtype=np.float64).reshape(-1, 4, 4)):
             copy = state.copy()
-            copy.matrix = m @ state.matrix
+            copy.matrix = state.matrix @ m.T  # SbMatrix takes row vectors
             self._children(node.children, copy, [*path, f"element[{i}]"], inner)
 
     def _kit(self, node: InventorNode, state: _State, path: list[str], names: _Names) -> None:
@@ -942,7 +973,7 @@ class _Traversal:
     # transforms
 
     def _apply(self, state: _State, local: np.ndarray) -> None:
-        state.matrix = local @ state.matrix
+        state.matrix = state.matrix @ local
 
     def _transform(self, node: InventorNode, state: _State, path: list[str], names: _Names) -> None:
         self._apply(state, _transform_matrix(node.fields, node.ignored))
@@ -951,7 +982,8 @@ class _Traversal:
         self, node: InventorNode, state: _State, path: list[str], names: _Names
     ) -> None:
         if "matrix" not in node.ignored:
-            self._apply(state, np.asarray(node.fields.get("matrix", np.eye(4)), np.float64))
+            # SbMatrix takes row vectors: its transpose is the column-vector matrix
+            self._apply(state, np.asarray(node.fields.get("matrix", np.eye(4)), np.float64).T)
 
     def _translation_node(
         self, node: InventorNode, state: _State, path: list[str], names: _Names
@@ -1029,9 +1061,9 @@ class _Traversal:
         p = np.asarray(points, dtype=np.float64)
         if m is _IDENTITY:
             return p.copy() if p is points else p
-        world = np.einsum("ij,jk->ik", p, m[:3, :3]) + m[3, :3]
-        if not np.array_equal(m[:, 3], [0.0, 0.0, 0.0, 1.0]):
-            w = np.einsum("ij,j->i", p, m[:3, 3]) + m[3, 3]
+        world = np.einsum("ij,kj->ik", p, m[:3, :3]) + m[:3, 3]  # (M @ p^T)^T
+        if not np.array_equal(m[3], [0.0, 0.0, 0.0, 1.0]):
+            w = np.einsum("ij,j->i", p, m[3, :3]) + m[3, 3]
             with np.errstate(divide="ignore", invalid="ignore"):
                 world = world / w[:, None]
         return world
@@ -1047,7 +1079,7 @@ class _Traversal:
             inverse = np.linalg.inv(linear)
         except np.linalg.LinAlgError:
             return None
-        n = np.einsum("ij,jk->ik", n, inverse.T)
+        n = np.einsum("ij,jk->ik", n, inverse)  # inverse transpose: (L^-T n^T)^T = n L^-1
         length = np.linalg.norm(n, axis=1, keepdims=True)
         with np.errstate(divide="ignore", invalid="ignore"):
             return np.where(length > 0, n / length, n)
@@ -1121,6 +1153,10 @@ class _Traversal:
                 material_binding = vf.get("materialBinding", "OVERALL")
         ncoords = len(coords)
         t = node.type
+        if t == "IndexedFaceSet" and self._plain_face_set(
+            node, state, path, names, coords, normals, normal_binding, diffuse, material_binding
+        ):
+            return
         try:
             if t == "IndexedFaceSet":
                 topo = shapes.indexed_face_set(_array(node, "coordIndex", np.zeros(0)), ncoords)
@@ -1173,15 +1209,84 @@ class _Traversal:
             color_values = _keep(color_values, keep, corner_keep)
         if len(topo.counts) == 0:
             return
+        self._emit(
+            node,
+            state,
+            path,
+            names,
+            coords,
+            topo.counts,
+            topo.corner_coord,
+            normal_values,
+            color_values,
+            diffuse,
+        )
+
+    def _plain_face_set(
+        self,
+        node: InventorNode,
+        state: _State,
+        path: list[str],
+        names: _Names,
+        coords: np.ndarray,
+        normals: np.ndarray,
+        normal_binding: str,
+        diffuse: np.ndarray,
+        material_binding: str,
+    ) -> bool:
+        """The common IndexedFaceSet in a few numpy calls: k-gons each ended by -1, indices in
+        range, one material (OVERALL), normals absent or PER_VERTEX_INDEXED through a
+        ``normalIndex`` laid out as ``coordIndex``. Emits its FaceSet and returns True, or
+        returns False (nothing done) for anything else, which the general code reads."""
+        if node.ignored or shapes.canonical_binding(material_binding, "OVERALL") != "OVERALL":
+            return False
+        f = node.fields
+        coord_index = f.get("coordIndex")
+        found = shapes.uniform_corners(coord_index, len(coords))
+        if found is None:
+            return False
+        k, corner = found
+        normal_values = None
+        if len(normals):
+            if shapes.canonical_binding(normal_binding, "PER_VERTEX_INDEXED") != (
+                "PER_VERTEX_INDEXED"
+            ):
+                return False
+            normal_index = _index_field(node, "normalIndex")
+            if normal_index is None or len(normal_index) != len(coord_index):
+                return False
+            found = shapes.uniform_corners(normal_index, len(normals), k)
+            if found is None:
+                return False
+            normal_values = shapes.Bound(np.asarray(normals)[found[1]], "faceVarying")
+        counts = np.full(len(corner) // k, k, dtype=np.int32)
+        self._emit(node, state, path, names, coords, counts, corner, normal_values, None, diffuse)
+        return True
+
+    def _emit(
+        self,
+        node: InventorNode,
+        state: _State,
+        path: list[str],
+        names: _Names,
+        coords: np.ndarray,
+        counts: np.ndarray,
+        corner_coord: np.ndarray,
+        normal_values: shapes.Bound | None,
+        color_values: shapes.Bound | None,
+        diffuse: np.ndarray,
+    ) -> None:
+        """Make the FaceSet of a shape's kept faces: only the points its faces use."""
+        ncoords = len(coords)
         used = np.zeros(ncoords, dtype=bool)
-        used[topo.corner_coord] = True
+        used[corner_coord] = True
         if used.all():
             points = coords
-            indices = topo.corner_coord
+            indices = corner_coord
         else:
             remap = np.cumsum(used) - 1
             points = np.asarray(coords)[used]
-            indices = remap[topo.corner_coord]
+            indices = remap[corner_coord]
         world = self._world(node, path, state, points)
         normals_out, normals_interp = self._spread(normal_values, indices, len(points))
         if normals_out is not None:
@@ -1200,7 +1305,7 @@ class _Traversal:
             FaceSet(
                 name=name,
                 points=world,
-                face_vertex_counts=topo.counts,
+                face_vertex_counts=counts,
                 face_vertex_indices=indices,
                 color=color,
                 normals=normals_out,
