@@ -142,8 +142,11 @@ def one_dof_only(rig, poses: np.ndarray) -> np.ndarray:
 
 
 def consumer_poses(rig, report: dict, poses: np.ndarray) -> list[dict]:
-    """Per pose: the physics joints' values (radians / stage units) by joint prim path, a free
-    root's world pose, and every body's world matrix by our FK (column convention)."""
+    """Per pose: ``qpos``, the 1-DOF physics joints' values (radians / stage units) by joint
+    prim path; ``dofs``, every physics joint's values by prim path and physics DOF token
+    (``{"rotX": v, ...}``, multi-DOF generic joints too); a free root's world pose as
+    ``free`` (x, y, z, qw, qx, qy, qz) and ``free_world`` (4x4); and every body's world
+    matrix by our FK (column convention)."""
     from usd_artbody.kinematics.rotations import matrix_to_quat
     from usd_artbody.model import joint_types as jt
 
@@ -153,22 +156,30 @@ def consumer_poses(rig, report: dict, poses: np.ndarray) -> list[dict]:
     world = rig.fk(poses)
     for p, values in enumerate(poses):
         qpos: dict[str, float] = {}
+        dofs: dict[str, dict[str, float]] = {}
         for j in report["joints"]:
-            if len(j["dofs"]) != 1 or j["kind"] == "PhysicsJoint":
+            if not j["dofs"]:
                 continue
             i = index[j["name"]]
             names = [d.name for d in jt.dofs_of(rig.types[i], rig.axes[i])]
-            dof = j["dofs"][0]
-            k = names.index(dof["dof"])
-            v = dof["sign"] * values[off[i] + k]
-            qpos[j["path"]] = float(np.radians(v) if dof["dof"].startswith("rot") else v)
+            per: dict[str, float] = {}
+            for dof in j["dofs"]:
+                v = dof["sign"] * values[off[i] + names.index(dof["dof"])]
+                per[dof["physics"]] = float(np.radians(v) if dof["dof"].startswith("rot") else v)
+            dofs[j["path"]] = per
+            if len(j["dofs"]) == 1 and j["kind"] != "PhysicsJoint":
+                qpos[j["path"]] = next(iter(per.values()))
         free = {}
+        free_world = {}
         for i in range(rig.count):
             if rig.parents[i] < 0 and rig.types[i] == "free":
                 m = world[p, i]
                 free[report["bodies"][i]["path"]] = [*m[:3, 3], *matrix_to_quat(m[:3, :3])]
+                free_world[report["bodies"][i]["path"]] = m.tolist()
         bodies = {b["path"]: world[p, i].tolist() for i, b in enumerate(report["bodies"])}
-        out.append({"qpos": qpos, "free": free, "bodies": bodies})
+        out.append(
+            {"qpos": qpos, "dofs": dofs, "free": free, "free_world": free_world, "bodies": bodies}
+        )
     return out
 
 
