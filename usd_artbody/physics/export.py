@@ -455,7 +455,9 @@ def _author_joints(
                 k = used[token]
                 low, high = dofs[k].limits(lo[k], hi[k])
                 if not np.isfinite(low):
-                    continue  # a free DOF: no limit
+                    # A free DOF, said explicitly (-inf, inf: "not limited" by the schema):
+                    # left unauthored, Newton 1.8's importer locks a generic joint's axis.
+                    low, high = -np.inf, np.inf
             else:
                 low, high = 1.0, -1.0  # low > high: locked
             prepend_api_schema(spec, f"PhysicsLimitAPI:{token}")
