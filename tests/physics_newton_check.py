@@ -2,14 +2,15 @@
 load a UsdPhysics export with ``newton.ModelBuilder().add_usd`` and measure it against our
 numbers.
 
-    python physics_newton_check.py REQUEST.json  ->  prints one JSON object (last line)
+    python physics_newton_check.py REQUEST.json [...]  ->  one JSON line per request
 
 REQUEST: ``usda``; ``poses``: a list of ``{"dofs": {joint prim path: {physics DOF token
 ("rotX", "transY", ...): value (rad / stage units)}}, "free_world": {body path: 4x4 world
 matrix},
 "bodies": {body path: 4x4 world matrix, column convention}}``; ``size`` (for relative position
 errors); optional ``simulate``: ``{"seconds": s, "dt": s, "pin_root": bool}`` runs Newton's
-``SolverFeatherstone`` under gravity, contacts off.
+``SolverFeatherstone`` under gravity, contacts off; ``"limit_ke"`` sets the builder's default
+limit stiffness first (Newton's limits are penalty springs; UsdPhysics carries no stiffness).
 
 Reports what Newton built (bodies, joints with types, DOF axes and limits by prim path), the
 largest ``eval_fk`` errors (position relative to size, angle in degrees) over the poses and,
@@ -81,9 +82,11 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 class Loaded:
     """A Newton model of the export and where each joint prim's DOFs sit in ``joint_q``."""
 
-    def __init__(self, usda: str, *, pin_root: bool = False) -> None:
+    def __init__(self, usda: str, *, pin_root: bool = False, limit_ke: float | None = None) -> None:
         t = time.perf_counter()
         builder = newton.ModelBuilder()
+        if limit_ke is not None:  # the builder's default limit penalty (UsdPhysics has none)
+            builder.default_joint_cfg.limit_ke = limit_ke
         self.result = builder.add_usd(usda, floating=False if pin_root else None)
         self.model = builder.finalize(device="cpu")
         self.load_s = time.perf_counter() - t
@@ -243,13 +246,24 @@ def simulate(ld: Loaded, seconds: float, dt: float, size: float) -> dict:
     }
 
 
-def main(request_path: str) -> None:
-    with open(request_path, encoding="utf-8") as f:
-        req = json.load(f)
-    wp.config.quiet = True
+def limits_by_token(ld: Loaded, dofs: dict[str, dict[str, float]]) -> dict:
+    """Newton's ``[lower, upper]`` of every DOF named in *dofs* (prim path -> tokens)."""
+    out: dict[str, dict[str, list[float]]] = {}
+    for path, values in dofs.items():
+        j = ld.joints[path]
+        out[path] = {}
+        for token in values:
+            k = ld.dof_index(j, token)
+            out[path][token] = [float(ld.lower[k]), float(ld.upper[k])]
+    return out
+
+
+def check(req: dict) -> dict:
+    """Load, pose and (optionally) simulate one export; the measurements."""
     size = float(req.get("size", 1.0))
     ld = Loaded(req["usda"])
     m = ld.model
+    poses = req.get("poses", [])
     out: dict = {
         "newton": newton.__version__,
         "warp": wp.__version__,
@@ -259,17 +273,33 @@ def main(request_path: str) -> None:
         "njoint": int(m.joint_count),
         "bodies": ld.bodies,
         "joints": ld.describe(),
+        "limits": limits_by_token(ld, poses[0]["dofs"]) if poses else {},
         "gravity": m.gravity.numpy().reshape(-1, 3)[0].tolist(),
         "up_axis": str(ld.result.get("up_axis")),
         "body_mass": {p: float(m.body_mass.numpy()[b]) for p, b in ld.bodies.items()},
     }
-    out.update(measure_fk(ld, req.get("poses", []), size))
+    out.update(measure_fk(ld, poses, size))
     sim = req.get("simulate")
     if sim:
-        run = Loaded(req["usda"], pin_root=True) if sim.get("pin_root") else ld
+        ke = sim.get("limit_ke")
+        run = (
+            Loaded(req["usda"], pin_root=bool(sim.get("pin_root")), limit_ke=ke)
+            if sim.get("pin_root") or ke is not None
+            else ld
+        )
+        out["sim_limit_ke"] = float(run.model.joint_limit_ke.numpy().max(initial=0.0))
         out.update(simulate(run, float(sim["seconds"]), float(sim.get("dt", 1e-3)), size))
-    print(json.dumps(out))
+    return out
+
+
+def main(request_paths: list[str]) -> None:
+    """One JSON line per request file, in order (one interpreter start for all of them)."""
+    wp.config.quiet = True
+    for path in request_paths:
+        with open(path, encoding="utf-8") as f:
+            req = json.load(f)
+        print(json.dumps(check(req)), flush=True)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    main(sys.argv[1:])
