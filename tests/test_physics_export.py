@@ -362,3 +362,33 @@ def test_export_physics_command(sources, tmp_path):
     )
     assert len(_parse(out)[UsdPhysics.ObjectType.RevoluteJoint]) > 2
     assert stage.GetRootLayer().ExportToString() == before  # the body's stage is untouched
+
+
+@pytest.mark.parametrize(("name", "mpu"), [("human20", 0.01), ("robotcop", 0.001), ("zoo", 1.0)])
+def test_consumer_tuning_in_stage_units(sources, tmp_path, name, mpu):
+    """armature (kg·m² for rotational joints, kg for slides) and the MuJoCo limit time
+    constant land on every moving joint prim, converted to the stage's units; validators
+    stay quiet; without the options nothing of them is written."""
+    out = tmp_path / "tuned.usda"
+    opts = PhysicsOptions(stacked_joints=True, armature=2e-3, limit_time_constant=0.004)
+    report = export_physics(sources[name], out, opts).to_dict()
+    assert report["meters_per_unit"] == pytest.approx(mpu)
+    stage = Usd.Stage.Open(str(out))
+    moving = [j for j in report["joints"] if j["dofs"]]
+    assert moving
+    for j in moving:
+        prim = stage.GetPrimAtPath(j["path"])
+        rot = j["dofs"][0]["physics"].startswith("rot")
+        want = 2e-3 / (mpu * mpu) if rot else 2e-3
+        assert prim.GetAttribute("newton:armature").Get() == pytest.approx(want, rel=1e-6)
+        assert list(prim.GetAttribute("mjc:solreflimit").Get()) == [0.004, 1.0]
+        # usd-core does not know these schemas: read the authored apiSchemas list op
+        authored = prim.GetMetadata("apiSchemas").GetAddedOrExplicitItems()
+        assert {"NewtonJointAPI", "MjcJointAPI"} <= set(authored)
+    assert [str(i) for i in validate(stage)] == []
+    plain = tmp_path / "plain.usda"
+    export_physics(sources[name], plain, PhysicsOptions(stacked_joints=True))
+    text = plain.read_text(encoding="utf-8")
+    assert "newton:armature" not in text and "mjc:" not in text
+    with pytest.raises(ArtBodyError, match="armature -1"):
+        export_physics(sources[name], tmp_path / "o.usda", PhysicsOptions(armature=-1))

@@ -162,3 +162,31 @@ def test_negative_control_without_axis_frames_fails(mujoco_python, bodies, tmp_p
         PhysicsOptions(stacked_joints=True, align_frames=False),
     )
     assert res["fk_ang_err_deg"] > 1.0 or res["fk_pos_err_rel"] > 1e-3
+
+
+# Consumer tuning for the humanoids (see docs/physics.md): a rotor inertia on every DOF steadies
+# the light end links, a 5 ms limit time constant (MuJoCo's default is 20 ms) stiffens the soft
+# limits. Measured at MuJoCo's default 2 ms step over 2 s, root pinned: untuned, the human's arms
+# overshoot by 21.4 deg and robotcop diverges; tuned, peaks of 4.6 deg (human20) and 3.5 deg
+# (robotcop), settled within 0.03 deg and 0.23 deg. Peaks of swinging chains vary by a few
+# degrees with the poses met on the way, so we allow 6 deg.
+TUNED = PhysicsOptions(stacked_joints=True, armature=1e-3, limit_time_constant=0.005)
+HUMAN_OVERSHOOT_DEG = 6.0
+
+
+@pytest.mark.parametrize("name", ["human20", "robotcop"])
+def test_tuned_humanoids_stay_within_limits(mujoco_python, bodies, tmp_path, name):
+    res = run_mujoco(
+        mujoco_python,
+        tmp_path,
+        bodies[name],
+        TUNED,
+        poses=1,
+        simulate={"seconds": 2.0, "pin_root": True},
+    )
+    assert res["timestep"] == pytest.approx(0.002)
+    assert res["sim_finite"] and res["sim_reached_a_limit"]
+    assert res["sim_limited_joints"] >= 40
+    assert res["sim_limit_excess_deg"] <= HUMAN_OVERSHOOT_DEG, res["sim_worst_joint"]
+    assert res["sim_final_excess_deg"] <= SETTLED_DEG, res["sim_worst_joint"]
+    assert res["fk_pos_err_rel"] <= POS_TOL  # the tuning leaves the kinematics alone

@@ -66,6 +66,13 @@ class PhysicsOptions:
     following the keyed motion, with ``drive_stiffness`` / ``drive_damping`` (stage units,
     per degree for rotations). ``align_frames=False`` leaves the axis frames out (every axis
     authored as X): a wrong export, kept only as the negative control of the tests.
+
+    Consumer tuning, off by default (UsdPhysics itself has neither): ``armature`` (kg·m² for a
+    joint with a rotational DOF, kg for a prismatic one; a rotor's inertia added to each DOF,
+    which steadies light end links) as ``newton:armature`` (``NewtonJointAPI``; read by
+    Newton and MuJoCo 4); ``limit_time_constant`` (s) makes MuJoCo's soft limits stiffer,
+    ``mjc:solreflimit = [t, 1]`` (``MjcJointAPI``; MuJoCo's default is 0.02 s, and it needs
+    ``t`` >= 2 timesteps).
     """
 
     density: float = WATER_DENSITY
@@ -76,6 +83,8 @@ class PhysicsOptions:
     drive_damping: float = 10.0
     body_path: str | None = None
     align_frames: bool = True
+    armature: float | None = None
+    limit_time_constant: float | None = None
 
 
 @dataclass
@@ -220,6 +229,10 @@ def export_physics(
         )
     if not (np.isfinite(opts.density) and opts.density > 0):
         raise PhysicsExportError(f"--density {opts.density:g}: must be a positive number")
+    for name in ("armature", "limit_time_constant"):
+        value = getattr(opts, name)
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            raise PhysicsExportError(f"{name} {value:g}: must be a non-negative number")
     body = Body.find(stage, opts.body_path)
     rig = Rig.from_body(body)
     if rig.count == 0:
@@ -274,7 +287,10 @@ def export_physics(
             if rig.parents[i] < 0 and rig.types[i] == "free":
                 continue  # a floating root: no joint
             parent = None if rig.parents[i] < 0 else out_of(rig.paths[rig.parents[i]])
+            first = len(report.joints)
             _author_joints(layer, stage, bpath, parent, rig, i, limits[i], opts, report)
+            for j in report.joints[first:]:
+                _tune_joint(layer, j, opts, mpu, kpu)
     save_layer(layer, out_path)
     return report
 
@@ -482,6 +498,26 @@ def _author_joints(
                 ],
             }
         )
+
+
+def _tune_joint(
+    layer: Sdf.Layer, joint: dict[str, Any], opts: PhysicsOptions, mpu: float, kpu: float
+) -> None:
+    """The consumer tuning of :class:`PhysicsOptions` on one written joint prim, in stage
+    units (armature: kg·m² -> kg/kpu · (m/mpu)² for rotations, kg -> kg/kpu for slides)."""
+    if not joint["dofs"] or joint["kind"] == "PhysicsFixedJoint":
+        return
+    path = Sdf.Path(joint["path"])
+    spec = layer.GetPrimAtPath(path)
+    if opts.armature is not None:
+        rot = any(d["physics"].startswith("rot") for d in joint["dofs"])
+        value = opts.armature / kpu / (mpu * mpu if rot else 1.0)
+        prepend_api_schema(spec, "NewtonJointAPI")
+        set_attr(layer, path, "newton:armature", _VT.Float, float(value))
+    if opts.limit_time_constant is not None:
+        prepend_api_schema(spec, "MjcJointAPI")
+        solref = Vt.DoubleArray([float(opts.limit_time_constant), 1.0])
+        set_attr(layer, path, "mjc:solreflimit", _VT.DoubleArray, solref, uniform=True)
 
 
 def _joint(layer, path, kind, parent, child, frames):
