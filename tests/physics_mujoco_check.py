@@ -6,7 +6,7 @@ UsdPhysics export with MuJoCo's own USD importer and measure it against our numb
 REQUEST: ``usda``; ``poses``: a list of ``{"qpos": {joint prim path: value (rad / stage
 units)}, "free": {body path: [x, y, z, qw, qx, qy, qz]}, "bodies": {body path: 4x4 world
 matrix, column convention}}``; ``size`` (for relative position errors); optional
-``simulate``: ``{"seconds": s, "pin_root": bool, "contacts": bool}``.
+``simulate``: ``{"seconds": s, "pin_root": bool, "contacts": bool, "timestep": s}``.
 
 Reports what MuJoCo built (bodies, joints by type, joint ranges), the largest FK errors
 (position relative to size, angle in degrees) over the poses, and over the simulation the
@@ -17,9 +17,13 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 
-import mujoco
-import numpy as np
+T0 = time.perf_counter()
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+IMPORT_S = time.perf_counter() - T0
 
 
 def _joint_info(m: mujoco.MjModel) -> dict:
@@ -43,10 +47,14 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 def main(request_path: str) -> None:
     req = json.loads(open(request_path, encoding="utf-8").read())
+    t = time.perf_counter()
     spec = mujoco.MjSpec.from_file(req["usda"])
     m = spec.compile()
     d = mujoco.MjData(m)
     out: dict = {
+        "mujoco": mujoco.__version__,
+        "import_s": IMPORT_S,
+        "load_s": time.perf_counter() - t,
         "nbody": int(m.nbody),
         "njnt": int(m.njnt),
         "joints": _joint_info(m),
@@ -97,7 +105,10 @@ def main(request_path: str) -> None:
         worst_j = ""
         reached = False
         final_rot = final_trans = 0.0
+        if sim.get("timestep"):
+            m.opt.timestep = float(sim["timestep"])
         steps = round(sim["seconds"] / m.opt.timestep)
+        t = time.perf_counter()
         for _ in range(steps):
             mujoco.mj_step(m, d)
             q = d.qpos[adr]
@@ -112,6 +123,8 @@ def main(request_path: str) -> None:
                 worst_j = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, worst)
             rot_ex, trans_ex = max(rot_ex, final_rot), max(trans_ex, final_trans)
         out.update(
+            sim_s=time.perf_counter() - t,
+            sim_dt=float(m.opt.timestep),
             sim_steps=steps,
             sim_limited_joints=len(limited),
             sim_limit_excess_deg=rot_ex,
