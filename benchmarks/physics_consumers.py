@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         folder = Path(tmp)
         sources: dict[str, Path] = {}
         requests: dict[str, list[Path]] = {"mujoco": [], "newton": []}
-        for n, (label, src_name, opts, sim) in enumerate(cases):
+        for n, (_label, src_name, opts, sim) in enumerate(cases):
             if src_name not in sources:
                 sources[src_name] = _source(folder, src_name)
             out = folder / f"case{n}.physics.usda"
