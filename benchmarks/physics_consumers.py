@@ -12,7 +12,8 @@ printed apart), FK error (position relative to the body's size, angle in degrees
 and settled excursion of any limited DOF beyond its range.
 
 Bodies: the zoo (every joint type, fixed base) and the demo human (pinned, with the consumer
-tuning: armature 1e-3 kg·m², 5 ms limit time constant); the full run adds the zoo with a free
+tuning: armature 1e-3 kg·m², 5 ms MuJoCo limit time constant, Newton limit stiffness
+1e4 N·m/rad); the full run adds the zoo with a free
 root, robotcop and cubeMan (FK only). ``--quick``: 3 poses, 0.5 s of simulation.
 
 Both must match our FK (MuJoCo <= 1e-6 of the size, Newton <= 1e-5: it is float32; <= 1e-3°)
@@ -60,7 +61,9 @@ CHECKS = {
 POS_TOL = {"mujoco": 1e-6, "newton": 1e-5}
 ANG_TOL = 1e-3
 DT = {"mujoco": None, "newton": 2e-4}  # None: the file's (MuJoCo's default 2 ms)
-TUNED = PhysicsOptions(stacked_joints=True, armature=1e-3, limit_time_constant=0.005)
+TUNED = PhysicsOptions(
+    stacked_joints=True, armature=1e-3, limit_time_constant=0.005, limit_stiffness=1e4
+)
 
 
 def _cases(quick: bool) -> list[tuple[str, str, PhysicsOptions, dict | None]]:

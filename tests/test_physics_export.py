@@ -366,11 +366,13 @@ def test_export_physics_command(sources, tmp_path):
 
 @pytest.mark.parametrize(("name", "mpu"), [("human20", 0.01), ("robotcop", 0.001), ("zoo", 1.0)])
 def test_consumer_tuning_in_stage_units(sources, tmp_path, name, mpu):
-    """armature (kg·m² for rotational joints, kg for slides) and the MuJoCo limit time
-    constant land on every moving joint prim, converted to the stage's units; validators
+    """armature (kg·m² for rotational joints, kg for slides), Newton's limit stiffness and the
+    MuJoCo limit time constant land on every moving joint prim, in the stage's units; validators
     stay quiet; without the options nothing of them is written."""
     out = tmp_path / "tuned.usda"
-    opts = PhysicsOptions(stacked_joints=True, armature=2e-3, limit_time_constant=0.004)
+    opts = PhysicsOptions(
+        stacked_joints=True, armature=2e-3, limit_time_constant=0.004, limit_stiffness=500.0
+    )
     report = export_physics(sources[name], out, opts).to_dict()
     assert report["meters_per_unit"] == pytest.approx(mpu)
     stage = Usd.Stage.Open(str(out))
@@ -381,6 +383,9 @@ def test_consumer_tuning_in_stage_units(sources, tmp_path, name, mpu):
         rot = j["dofs"][0]["physics"].startswith("rot")
         want = 2e-3 / (mpu * mpu) if rot else 2e-3
         assert prim.GetAttribute("newton:armature").Get() == pytest.approx(want, rel=1e-6)
+        # effort per degree for angular DOFs (the Newton schema's unit)
+        ks = 500.0 / (mpu * mpu) * math.pi / 180 if rot else 500.0
+        assert prim.GetAttribute("newton:limitStiffness").Get() == pytest.approx(ks, rel=1e-6)
         assert list(prim.GetAttribute("mjc:solreflimit").Get()) == [0.004, 1.0]
         # usd-core does not know these schemas: read the authored apiSchemas list op
         authored = prim.GetMetadata("apiSchemas").GetAddedOrExplicitItems()

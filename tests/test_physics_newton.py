@@ -16,7 +16,8 @@ UsdPhysics carries no limit stiffness): over 1 s at 0.2 ms (1 ms diverges) the z
 gravity leans on its limits by a static deflection, measured 4.6° at most (4.2° settled, the
 root carrying the whole chain) and 0.038 of the size on the linear DOFs; with ``limit_ke``
 1e5 the settled excess falls ~10x (0.37°), which is how we know the excess is the spring's
-compliance and not a wrong limit.
+compliance and not a wrong limit. The human in centimetres needs its limit stiffness in SI
+written out (``PhysicsOptions(limit_stiffness=...)``): Newton's default is in stage units.
 """
 
 from __future__ import annotations
@@ -58,6 +59,11 @@ CASES: dict[str, tuple[str, PhysicsOptions, dict | None]] = {
     "robotcop": ("robotcop", PhysicsOptions(), None),
     "cubeMan": ("cubeMan", PhysicsOptions(), None),
     "no_frames": ("zoo", PhysicsOptions(align_frames=False), None),
+    "human_tuned": (
+        "human20",
+        PhysicsOptions(armature=1e-3, limit_stiffness=1e4),
+        {**SIM, "pin_root": True},
+    ),
 }
 
 
@@ -217,3 +223,18 @@ def test_limit_excess_is_the_penalty_springs_compliance(newton):
 def test_negative_control_without_axis_frames_fails(newton):
     res = newton["no_frames"]
     assert res["fk_ang_err_deg"] > 1.0 or res["fk_pos_err_rel"] > 1e-3
+
+
+def test_human_in_centimetres_holds_with_limit_stiffness_in_si(newton):
+    """1e4 N·m/rad written as newton:limitStiffness on the centimetre human reaches Newton as
+    1e8 kg·cm²/s² per radian (its own default, 1e4 in stage units, is 10⁴ times softer: the
+    pinned human then runs ~500° through its limits); with it Featherstone holds every limit
+    of the pinned human over 1 s: measured peak 5.1°, settled 2.8° (the spine carrying the
+    upper body on a spring)."""
+    res = newton["human_tuned"]
+    assert res["report"]["meters_per_unit"] == pytest.approx(0.01)
+    assert res["sim_limit_ke"] == pytest.approx(1e8, rel=1e-6)
+    assert res["sim_finite"] and res["sim_reached_a_limit"]
+    assert res["sim_limited_dofs"] == 41
+    assert res["sim_limit_excess_deg"] <= 8.0, res["sim_worst_joint"]
+    assert res["sim_final_excess_deg"] <= 4.0, res["sim_worst_joint"]

@@ -72,7 +72,9 @@ class PhysicsOptions:
     which steadies light end links) as ``newton:armature`` (``NewtonJointAPI``; read by
     Newton and MuJoCo 4); ``limit_time_constant`` (s) makes MuJoCo's soft limits stiffer,
     ``mjc:solreflimit = [t, 1]`` (``MjcJointAPI``; MuJoCo's default is 0.02 s, and it needs
-    ``t`` >= 2 timesteps).
+    ``t`` >= 2 timesteps); ``limit_stiffness`` (N·m/rad, N/m for a slide) as
+    ``newton:limitStiffness``, the penalty spring of Newton's limits (its builder default,
+    1e4 in stage units whatever the units, is 10⁴ times softer on a stage in centimetres).
     """
 
     density: float = WATER_DENSITY
@@ -85,6 +87,7 @@ class PhysicsOptions:
     align_frames: bool = True
     armature: float | None = None
     limit_time_constant: float | None = None
+    limit_stiffness: float | None = None
 
 
 @dataclass
@@ -229,7 +232,7 @@ def export_physics(
         )
     if not (np.isfinite(opts.density) and opts.density > 0):
         raise PhysicsExportError(f"--density {opts.density:g}: must be a positive number")
-    for name in ("armature", "limit_time_constant"):
+    for name in ("armature", "limit_time_constant", "limit_stiffness"):
         value = getattr(opts, name)
         if value is not None and not (np.isfinite(value) and value >= 0):
             raise PhysicsExportError(f"{name} {value:g}: must be a non-negative number")
@@ -504,16 +507,23 @@ def _tune_joint(
     layer: Sdf.Layer, joint: dict[str, Any], opts: PhysicsOptions, mpu: float, kpu: float
 ) -> None:
     """The consumer tuning of :class:`PhysicsOptions` on one written joint prim, in stage
-    units (armature: kg·m² -> kg/kpu · (m/mpu)² for rotations, kg -> kg/kpu for slides)."""
+    units (armature: kg·m² -> kg/kpu · (m/mpu)² for rotations, kg -> kg/kpu for slides; limit
+    stiffness the same way, the seconds being the same)."""
     if not joint["dofs"] or joint["kind"] == "PhysicsFixedJoint":
         return
     path = Sdf.Path(joint["path"])
     spec = layer.GetPrimAtPath(path)
+    rot = any(d["physics"].startswith("rot") for d in joint["dofs"])
+    per_rad = 1.0 / kpu / (mpu * mpu if rot else 1.0)  # kg·m² (or kg) -> stage units
     if opts.armature is not None:
-        rot = any(d["physics"].startswith("rot") for d in joint["dofs"])
-        value = opts.armature / kpu / (mpu * mpu if rot else 1.0)
         prepend_api_schema(spec, "NewtonJointAPI")
-        set_attr(layer, path, "newton:armature", _VT.Float, float(value))
+        set_attr(layer, path, "newton:armature", _VT.Float, float(opts.armature * per_rad))
+    if opts.limit_stiffness is not None:
+        # N·m/rad = kg·m²/s² (N/m = kg/s²): the same factor; the schema's angular unit is
+        # effort per degree, and it broadcasts one value to all the joint's DOFs
+        prepend_api_schema(spec, "NewtonJointAPI")
+        value = float(opts.limit_stiffness * per_rad * (np.pi / 180.0 if rot else 1.0))
+        set_attr(layer, path, "newton:limitStiffness", _VT.Float, value)
     if opts.limit_time_constant is not None:
         prepend_api_schema(spec, "MjcJointAPI")
         solref = Vt.DoubleArray([float(opts.limit_time_constant), 1.0])
