@@ -9,8 +9,8 @@ matrix, column convention}}``; ``size`` (for relative position errors); optional
 ``simulate``: ``{"seconds": s, "pin_root": bool, "contacts": bool, "timestep": s}``.
 
 Reports what MuJoCo built (bodies, joints by type, joint ranges), the largest FK errors
-(position relative to size, angle in degrees) over the poses, and over the simulation the
-largest excursion of any limited joint beyond its range.
+(position relative to size, angle in degrees) over the poses, and over the simulation (from
+the rest pose, at rest) the largest excursion of any limited joint beyond its range.
 """
 
 from __future__ import annotations
@@ -95,6 +95,7 @@ def main(request_path: str) -> None:
                         spec.delete(j)
             m = spec.compile()
             d = mujoco.MjData(m)
+        mujoco.mj_resetData(m, d)  # from the rest pose, at rest (not the last FK pose)
         if not sim.get("contacts", False):
             m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         limited = [j for j in range(m.njnt) if m.jnt_limited[j]]
