@@ -6,20 +6,24 @@ UsdPhysics export with MuJoCo's own USD importer and measure it against our numb
 REQUEST: ``usda``; ``poses``: a list of ``{"qpos": {joint prim path: value (rad / stage
 units)}, "free": {body path: [x, y, z, qw, qx, qy, qz]}, "bodies": {body path: 4x4 world
 matrix, column convention}}``; ``size`` (for relative position errors); optional
-``simulate``: ``{"seconds": s, "pin_root": bool, "contacts": bool}``.
+``simulate``: ``{"seconds": s, "pin_root": bool, "contacts": bool, "timestep": s}``.
 
 Reports what MuJoCo built (bodies, joints by type, joint ranges), the largest FK errors
-(position relative to size, angle in degrees) over the poses, and over the simulation the
-largest excursion of any limited joint beyond its range.
+(position relative to size, angle in degrees) over the poses, and over the simulation (from
+the rest pose, at rest) the largest excursion of any limited joint beyond its range.
 """
 
 from __future__ import annotations
 
 import json
 import sys
+import time
 
-import mujoco
-import numpy as np
+T0 = time.perf_counter()
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+IMPORT_S = time.perf_counter() - T0
 
 
 def _joint_info(m: mujoco.MjModel) -> dict:
@@ -43,10 +47,14 @@ def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 def main(request_path: str) -> None:
     req = json.loads(open(request_path, encoding="utf-8").read())
+    t = time.perf_counter()
     spec = mujoco.MjSpec.from_file(req["usda"])
     m = spec.compile()
     d = mujoco.MjData(m)
     out: dict = {
+        "mujoco": mujoco.__version__,
+        "import_s": IMPORT_S,
+        "load_s": time.perf_counter() - t,
         "nbody": int(m.nbody),
         "njnt": int(m.njnt),
         "joints": _joint_info(m),
@@ -87,6 +95,7 @@ def main(request_path: str) -> None:
                         spec.delete(j)
             m = spec.compile()
             d = mujoco.MjData(m)
+        mujoco.mj_resetData(m, d)  # from the rest pose, at rest (not the last FK pose)
         if not sim.get("contacts", False):
             m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
         limited = [j for j in range(m.njnt) if m.jnt_limited[j]]
@@ -97,7 +106,10 @@ def main(request_path: str) -> None:
         worst_j = ""
         reached = False
         final_rot = final_trans = 0.0
+        if sim.get("timestep"):
+            m.opt.timestep = float(sim["timestep"])
         steps = round(sim["seconds"] / m.opt.timestep)
+        t = time.perf_counter()
         for _ in range(steps):
             mujoco.mj_step(m, d)
             q = d.qpos[adr]
@@ -112,6 +124,8 @@ def main(request_path: str) -> None:
                 worst_j = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, worst)
             rot_ex, trans_ex = max(rot_ex, final_rot), max(trans_ex, final_trans)
         out.update(
+            sim_s=time.perf_counter() - t,
+            sim_dt=float(m.opt.timestep),
             sim_steps=steps,
             sim_limited_joints=len(limited),
             sim_limit_excess_deg=rot_ex,
