@@ -150,7 +150,25 @@ def _usdview(tmp: Path, host_cls) -> str:
     return path.read_text()
 
 
-def test_five_front_ends_give_the_same_root_layer(tmp_path: Path, usdview_host) -> None:
+def test_five_front_ends_give_the_same_root_layer(
+    tmp_path: Path, usdview_host, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The clip lives in the user's folder, beside the stages: scripts, the shell and usdview
+    # read only inside the stage's and the script's folders (without --allow-outside).
+    import shutil
+    import sys
+
+    here = sys.modules[__name__]
+    clip, names = tmp_path / CLIP.name, tmp_path / NAMES.name
+    shutil.copy(CLIP, clip)
+    shutil.copy(NAMES, names)
+    monkeypatch.setattr(here, "CLIP", clip)
+    monkeypatch.setattr(here, "NAMES", names)
+    monkeypatch.setattr(
+        here,
+        "LINES",
+        [f"motion {clip} --map {names} --start 20" if "motion" in x else x for x in LINES],
+    )
     texts = {
         "python": _python_api(tmp_path),
         "cli": _cli(tmp_path),

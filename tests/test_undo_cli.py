@@ -35,7 +35,9 @@ def _cli_edit(stage: Path, line: str) -> None:
     if name == "import":  # 'artbody import' makes a new stage: into this one, run a script
         script = stage.with_name("one.artbody")
         script.write_text(line + "\n")
-        r = run_cli("run", stage, script, "--in-place", "--no-backup")
+        # The mesh is in the project's tests/data, outside the stage's folder: the user's own
+        # command line lets the script read it.
+        r = run_cli("run", stage, script, "--in-place", "--no-backup", "--allow-outside")
     else:
         r = run_cli(name, stage, *rest, "--in-place", "--no-backup")
     assert r.code == 0, (line, r)

@@ -91,6 +91,7 @@ def test_plugin_info_and_loading_through_plug(host_cls, tmp_path: Path) -> None:
         "Skeleton JSON...",
         "BVH...",
         "Picture...",
+        "glTF...",
         "Physics...",
     ]
     for cmd in all_commands():  # one command plugin per registry command
@@ -176,16 +177,17 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     run(("Animation", "Set Key..."), {"values": "40", "time": 8}, [knee], expect="at 8")
     run(("Animation", "Remove Key..."), {"time": 8}, [knee], expect="removed the key")
     run(("Animation", "Time Range..."), {"start": 0, "end": 48, "fps": 30}, expect="0..48")
+    # Files the menu reads are the user's, beside the stage: usdview's commands read only in
+    # the stage's folder.
+    bvh, tetra = tmp_path / "clip.bvh", tmp_path / "tetra.off"
+    shutil.copy(DATA / "bvh" / "bvhio_example.bvh", bvh)
+    shutil.copy(DATA / "meshes" / "tetra.off", tetra)
     run(
         ("Animation", "Apply BVH Motion..."),
-        {"bvh": str(DATA / "bvh" / "bvhio_example.bvh"), "map": str(names)},
+        {"bvh": str(bvh), "map": str(names)},
         expect="frame(s)",
     )
-    run(
-        ("Binding", "Import Geometry..."),
-        {"geometry": str(DATA / "meshes" / "tetra.off")},
-        expect="imported 1 facesets",
-    )
+    run(("Binding", "Import Geometry..."), {"geometry": str(tetra)}, expect="imported 1 facesets")
     report = tmp_path / "report.json"
     run(
         ("Binding", "Binding Report..."),
@@ -214,6 +216,8 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     assert (tmp_path / "m.bvh").read_text().startswith("HIERARCHY")
     glb = tmp_path / "m.glb"
     run(("Export", "Meshes..."), {"output": str(glb)}, expect="triangles")
+    run(("Export", "glTF..."), {"output": str(tmp_path / "rig.glb")}, expect="exported")
+    assert (tmp_path / "rig.glb").read_bytes()[:4] == b"glTF"
     import trimesh
 
     assert len(trimesh.load(str(glb), force="scene").geometry) > 0
@@ -238,6 +242,14 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
     copy = tmp_path / "copy.usda"
     run(("Save As...",), {"output": str(copy)}, expect=f"saved {copy}")
     assert copy.read_text() == text and journal_folder(copy).is_dir()
+    # Import Rig needs an empty stage: a second usdview on one, the rig beside it.
+    shutil.copy(DATA / "gltf" / "CesiumMan.glb", tmp_path / "CesiumMan.glb")
+    other = host_cls(write_empty_layer(tmp_path / "rig.usda"))
+    answer({"rig": str(tmp_path / "CesiumMan.glb")})
+    other.trigger("ArtBody", "Binding", "Import Rig (glTF)...")
+    assert "CesiumMan" in other.api.status[-1], other.api.status[-1]
+    assert other.api.stage.GetPrimAtPath("/CesiumMan")
+    done.add(("ArtBody", "Binding", "Import Rig (glTF)..."))
     # Every item of the ArtBody menu ran.
     assert {path for path, _ in host.actions("ArtBody")} == done
     # The saved journal serves the CLI: undo the usdview session's last edit.

@@ -56,4 +56,9 @@ artbody ik reach.usda --effector l_wrist --target 35 155 195 --root l_shoulder -
     --in-place
 artbody render reach.usda --time 84 --view three-quarter --size 480 -o "$IMAGES/guide_reach.png"
 
+# The browser editor before and after its end-to-end edits (headless chromium, Playwright):
+# the test writes "$IMAGES/editor_before.png" and "$IMAGES/editor_after.png".
+ARTBODY_EDITOR_SHOTS="$IMAGES" python -m pytest -q -p no:cacheprovider \
+    "$REPO/tests/test_editor_browser.py::test_edit_in_the_page_saves_what_artbody_run_writes"
+
 ls -l "$IMAGES"/*.png

@@ -70,6 +70,8 @@ DISPLAY = {
     "time-range": "Time Range...",
     "motion": "Apply BVH Motion...",
     "import": "Import Geometry...",
+    "import-rig": "Import Rig (glTF)...",
+    "export-gltf": "glTF...",
     "bind": "Bind Geometry...",
     "bind-report": "Binding Report...",
     "ik": "Solve IK...",
