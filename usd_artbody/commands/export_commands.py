@@ -57,7 +57,9 @@ def export_skel(ctx, output: str, smooth: bool) -> Result:
     description="write every visible mesh and implicit prim of the stage at one time code, "
     "in world space, as a mesh file for tools that do not read USD: one named mesh per "
     "piece (glTF nodes, OBJ objects; PLY, STL and OFF hold one mesh), display colours kept, "
-    "polygons triangulated; no skeleton or animation (use export-skel for a rig)",
+    "polygons triangulated; no skeleton or animation (use export-skel or export-gltf for a "
+    "rig); glTF/GLB converted to glTF's Y up and metres, OBJ/PLY/STL/OFF (which state no "
+    "units) keep the stage's up axis and unit",
     edits=False,
 )
 def export_mesh(ctx, output: str, time: float | None) -> Result:
@@ -67,7 +69,7 @@ def export_mesh(ctx, output: str, time: float | None) -> Result:
     when = "default time" if time is None else f"time {time:g}"
     return _written(
         output,
-        f"{n['meshes']} meshes, {n['triangles']} triangles at {when}",
+        f"{n['meshes']} meshes, {n['triangles']} triangles at {when} ({n['units']})",
         meshes=int(n["meshes"]),
         triangles=int(n["triangles"]),
         time=time,
