@@ -46,6 +46,8 @@ FIXTURES = {
     (".usdz", "geometry"): DATA / "formats" / "lbs.usdz",
     (".usdz", "skeleton"): DATA / "formats" / "lbs.usdz",
     (".json", "skeleton"): DATA / "formats" / "skeleton.json",
+    (".mhskel", "skeleton"): DATA / "makehuman" / "default.mhskel",
+    (".mhw", "weights"): DATA / "makehuman" / "default_weights.mhw",
 }
 
 CLAIMED = [(e, r) for f in table.FORMATS for e in f.extensions for r in sorted(f.reads)]
@@ -101,6 +103,8 @@ def test_every_extension_loads_for_every_role(ext: str, role: str):
             assert len(names) > 1
     elif role == "motion":
         assert loaded.frame_count > 0 and loaded.motion.shape[0] == loaded.frame_count
+    elif fmt == "makehuman":  # the base mesh's 19158 vertices, one column per weighted bone
+        assert loaded.weights.shape == (19158, len(loaded.joint_names)) and loaded.weights.any()
     else:
         weights = np.concatenate([m.weights for m in loaded.meshes])
         np.testing.assert_allclose(weights.sum(axis=1), 1.0, atol=1e-5)

@@ -6,6 +6,7 @@ when it runs, touches the specs it changes (for the journal) and writes through 
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -17,6 +18,7 @@ from pxr import Gf, Sdf, UsdGeom, Vt
 from usd_artbody.animation.keys import read_keys, write_keys
 from usd_artbody.commands.registry import Param, Result, command
 from usd_artbody.errors import CommandError, JointNotFound, ModelError, StageError
+from usd_artbody.formats.table import describe, formats
 from usd_artbody.kinematics.rotations import euler_to_quat
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
@@ -26,6 +28,20 @@ from usd_artbody.model.skeleton_spec import TEMPLATES, load_template
 from usd_artbody.stage.authoring import clear_time_samples, set_attr
 
 _VT = Sdf.ValueTypeNames
+_SKELETON_FORMATS = describe("skeleton")
+_UNSTATED = ", ".join(f.label for f in formats("skeleton") if not f.states_units)
+UNSTATED_UP = "Y"
+"""The up axis assumed for a skeleton file that states none (BVH's and Inventor's own habit)."""
+UNSTATED_MPU = 1.0
+"""The metersPerUnit assumed for a skeleton file that states none."""
+SIZE_LIMITS = (0.01, 50.0)
+"""A skeleton smaller or larger than this (metres) gets a warning naming the file."""
+
+
+class UnitsWarning(UserWarning):
+    """A skeleton file's figure is absurdly small or large in metres (wrong units)."""
+
+
 _JOINT = Param(
     "joint",
     "joint",
@@ -59,13 +75,25 @@ def _limits_arrays(limits: Any) -> tuple[list[float], list[float]]:
         Param(
             "from_file",
             "path",
-            "a skeleton file: artbody-skeleton JSON, a body or UsdSkel "
-            "stage, an Inventor model, a glTF/GLB skin, a BVH file (with its motion)",
+            f"a skeleton file ({_SKELETON_FORMATS}; a BVH brings its motion, a USD stage its "
+            "body or UsdSkel Skeleton)",
             metavar="SKELETON_FILE",
             option="--from",
             aliases=("--from-file",),
         ),
         Param("name", "name", "body prim name (default: the skeleton's)"),
+        Param(
+            "up_axis",
+            "choice",
+            f"the up axis of a skeleton file that states none ({_UNSTATED}; default {UNSTATED_UP})",
+            choices=("Y", "Z"),
+        ),
+        Param(
+            "meters_per_unit",
+            "float",
+            f"the unit of a skeleton file that states none ({_UNSTATED}; default "
+            f"{UNSTATED_MPU:g}, metres)",
+        ),
         Param(
             "allow_outside",
             "bool",
@@ -84,21 +112,24 @@ def new_body(
     from_file: str | None,
     name: str | None,
     allow_outside: bool = False,
+    up_axis: str | None = None,
+    meters_per_unit: float | None = None,
 ) -> Result:
     if template and from_file:
         raise CommandError("new-body: give --template or --from, not both")
     from usd_artbody.formats.skeleton_sources import USD_EXT, body_on_stage, skeleton_spec_of
 
+    units = _unit_choice(from_file, up_axis, meters_per_unit)
     waiting = _jointless_body(ctx)
     if waiting is not None:
-        return _joints_into(ctx, waiting, template, from_file, name, bool(allow_outside))
+        return _joints_into(ctx, waiting, template, from_file, name, bool(allow_outside), units)
 
     usd = from_file is not None and Path(from_file).suffix.lower() in USD_EXT
     spec = (
         None
         if usd
         else (
-            skeleton_spec_of(from_file, bool(allow_outside))
+            _labelled(skeleton_spec_of(from_file, bool(allow_outside)), units)
             if from_file
             else load_template(template or "human20")
         )
@@ -115,14 +146,83 @@ def new_body(
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(name or spec.name), deep=True)
         if from_file and from_file.lower().endswith(".bvh"):  # the body with its motion
             body = body_on_stage(ctx.stage, from_file, name, bool(allow_outside))
+            if units is not None:  # the file's numbers as they are, labelled as the user says
+                from usd_artbody.stage.authoring import set_stage_metadata
+
+                set_stage_metadata(ctx.stage, up_axis=units[0], meters_per_unit=units[1])
         else:
             body = build_body(ctx.stage, spec, name)
         n = len(spec.joints)
-        notes = ""
+        notes = _units_note(from_file, spec, units)
     return Result(
         f"created body {body.path} with {n} joints{notes}",
         {"body": str(body.path), "joints": n},
     )
+
+
+def _unit_choice(
+    from_file: str | None, up_axis: str | None, meters_per_unit: float | None
+) -> tuple[str, float] | None:
+    """The up axis and unit to read *from_file* in: None for a format that states its own
+    (``--up-axis`` / ``--meters-per-unit`` are refused for it) or no file; else the options,
+    defaulted to :data:`UNSTATED_UP` and :data:`UNSTATED_MPU`."""
+    from usd_artbody.formats.table import by_extension
+
+    fmt = by_extension(Path(from_file).suffix) if from_file else None
+    if fmt is None or fmt.states_units:
+        if up_axis or meters_per_unit:
+            what = f"{from_file}: {fmt.label}" if fmt and from_file else "new-body: a template"
+            raise CommandError(
+                f"{what} states its own up axis and unit; --up-axis and "
+                f"--meters-per-unit are for files that state none ({_UNSTATED})"
+            )
+        return None
+    if meters_per_unit is not None and not meters_per_unit > 0:
+        raise CommandError("new-body: --meters-per-unit must be positive")
+    return (up_axis or UNSTATED_UP, float(meters_per_unit or UNSTATED_MPU))
+
+
+def _labelled(spec, units: tuple[str, float] | None):
+    """*spec* (read from a file that states no units) taken in *units*: its numbers as they
+    are, its up axis and metersPerUnit as the user (or the default) says."""
+    if spec is None or units is None:
+        return spec
+    import dataclasses
+
+    return dataclasses.replace(spec, up_axis=units[0], meters_per_unit=units[1])
+
+
+def _units_note(from_file: str | None, spec, units: tuple[str, float] | None) -> str:
+    """What the message says about a skeleton file's units: what was assumed for a file that
+    states none, and a warning (also :class:`UnitsWarning`) when the figure is absurdly small
+    or large in metres."""
+    if not from_file or spec is None:
+        return ""
+    note = ""
+    if units is not None:
+        label = Path(from_file).suffix.lower()
+        note = f" ({label} states no units: read as {units[0]} up, {units[1]:g} m/unit)"
+    size = _figure_size(spec)
+    lo, hi = SIZE_LIMITS
+    if size > 0 and not lo <= size <= hi:
+        hint = (
+            "set --meters-per-unit"
+            if units is not None
+            else "the format states metres: was it written in other units?"
+        )
+        msg = f"{from_file}: the skeleton is {size:.3g} m across ({hint})"
+        warnings.warn(msg, UnitsWarning, stacklevel=3)
+        note += f"; warning: {msg}"
+    return note
+
+
+def _figure_size(spec) -> float:
+    """The largest extent of a skeleton's joint positions and tails, in metres."""
+    pts = [j.position for j in spec.joints] + [j.tail for j in spec.joints if j.tail]
+    if not pts:
+        return 0.0
+    arr = np.asarray(pts, dtype=np.float64)
+    return float(np.ptp(arr, axis=0).max() * spec.meters_per_unit)
 
 
 def _defaulted_metadata(from_file: str, allow_outside: bool) -> str:
@@ -149,7 +249,7 @@ def _jointless_body(ctx) -> Body | None:
     return None if body.top_joints() else body
 
 
-def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> Result:
+def _joints_into(ctx, body: Body, template, from_file, name, allow_outside, units=None) -> Result:
     """new-body on a stage whose body has no joints yet (the geometry came first): the
     skeleton goes into that body, in the stage's units and up axis."""
     from usd_artbody.formats.skeleton_sources import skeleton_spec_of
@@ -161,7 +261,8 @@ def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> R
             f"new-body: the stage's body {body.path} has no joints yet, so the skeleton goes "
             f"into it; --name {name} cannot rename it"
         )
-    spec = skeleton_spec_of(from_file, allow_outside) if from_file else None
+    spec = _labelled(skeleton_spec_of(from_file, allow_outside), units) if from_file else None
+    assumed = _units_note(from_file, spec, units) if spec is not None else ""
     if from_file and spec is None:  # a body stage: its joints
         spec = spec_from_body(Body.find(open_stage(from_file, allow_outside=allow_outside)))
     if spec is None:
@@ -188,7 +289,9 @@ def _joints_into(ctx, body: Body, template, from_file, name, allow_outside) -> R
         notes.append("the skeleton only: 'motion FILE.bvh' puts its motion on")
     n = len(spec.joints)
     return Result(
-        f"created {n} joints in body {body.path}" + (f" ({'; '.join(notes)})" if notes else ""),
+        f"created {n} joints in body {body.path}"
+        + (f" ({'; '.join(notes)})" if notes else "")
+        + assumed,
         {"body": str(body.path), "joints": n},
     )
 

@@ -35,12 +35,15 @@ GEOM = "Geom"
         Param(
             "meters_per_unit",
             "float",
-            "stage metersPerUnit when creating the body (default: a USD file's own, else 1)",
+            "stage metersPerUnit when creating the body: the unit of a file that states none "
+            "(OBJ, STL, PLY, OFF, Inventor; default 1, metres); a USD or glTF file's own by "
+            "default",
         ),
         Param(
             "up_axis",
             "choice",
-            "stage up axis when creating the body (default: a USD file's own, else Y, as Inventor)",
+            "stage up axis when creating the body: the up axis of a file that states none "
+            "(default Y, as Inventor); a USD or glTF file's own by default",
             choices=("Y", "Z"),
         ),
         Param(
@@ -74,13 +77,11 @@ def import_geometry(
         ctx.touch(Sdf.Path.absoluteRootPath)
         ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
         own_up, own_mpu = _usd_units(geometry)
-        body = Body.create(
-            ctx.stage,
-            body_name,
-            up_axis=up_axis or own_up or "Y",
-            meters_per_unit=meters_per_unit or own_mpu or 1.0,
-        )
+        up, mpu = up_axis or own_up or "Y", meters_per_unit or own_mpu or 1.0
+        body = Body.create(ctx.stage, body_name, up_axis=up, meters_per_unit=mpu)
+        assumed = _assumed(geometry, up_axis, meters_per_unit, up, mpu)
     else:
+        assumed = ""
         ctx.touch(body.path)
         ctx.touch(body.path.AppendChild(GEOM), deep=True)
         ctx.touch(body.path.AppendChild(LOOKS), deep=True)
@@ -97,7 +98,8 @@ def import_geometry(
     )
     tris = sum(fs.triangle_count() for fs in facesets)
     what = "created body " + str(body.path) + ", " if created else ""
-    note = "" if created or not converted else f" ({converted})"
+    note = assumed if created else (f" ({converted})" if converted else "")
+    note += _size_warning(geometry, facesets, ctx.stage)
     return Result(
         f"{what}imported {len(paths)} facesets ({tris} triangles) from {geometry}{note}",
         {"facesets": len(paths), "triangles": tris, "paths": [str(p) for p in paths]},
@@ -127,12 +129,52 @@ def _into_stage_units(
     return [fs.transformed(linear) for fs in facesets], "; ".join(notes)
 
 
-def _usd_units(geometry: str) -> tuple[str | None, float | None]:
-    """The up axis and metersPerUnit a USD geometry file states in its root layer (None for
-    what it does not state, and for other formats, which carry no units)."""
-    from usd_artbody.formats.table import USD_EXTENSIONS as USD
+def _assumed(
+    geometry: str, up_axis: str | None, meters_per_unit: float | None, up: str, mpu: float
+) -> str:
+    """The message's note on the units a file that states none was read in (what the
+    options said, or the defaults assumed); "" for a file that states its own."""
+    from usd_artbody.formats.table import by_extension
 
-    if Path(geometry).suffix.lower() not in USD:
+    fmt = by_extension(Path(geometry).suffix)
+    if fmt is None or fmt.states_units:
+        return ""
+    how = "read as" if up_axis and meters_per_unit else "assumed"
+    return f" ({fmt.label} states no units: {up} up, {mpu:g} m/unit {how})"
+
+
+SIZE_LIMITS = (0.01, 50.0)
+"""Geometry smaller or larger than this (metres) gets a warning naming the file."""
+
+
+def _size_warning(geometry: str, facesets: list[FaceSet], stage: Usd.Stage) -> str:
+    """A warning (also a :class:`UserWarning`) when the imported geometry is absurdly small or
+    large in metres, in the stage's metersPerUnit: a unit the file was not written in."""
+    import warnings
+
+    import numpy as np
+
+    lo = np.min([fs.bounds()[0] for fs in facesets], axis=0)
+    hi = np.max([fs.bounds()[1] for fs in facesets], axis=0)
+    size = float(np.max(hi - lo)) * float(UsdGeom.GetStageMetersPerUnit(stage))
+    if size <= 0 or SIZE_LIMITS[0] <= size <= SIZE_LIMITS[1]:
+        return ""
+    msg = f"{geometry}: the geometry is {size:.3g} m across (its unit is not the one assumed?)"
+    warnings.warn(msg, UserWarning, stacklevel=3)
+    return f"; warning: {msg}"
+
+
+def _usd_units(geometry: str) -> tuple[str | None, float | None]:
+    """The up axis and metersPerUnit a geometry file states: a USD file's root layer (None
+    for what it does not state), glTF's Y up and metres by the specification; None, None for
+    the formats that carry no units."""
+    from usd_artbody.formats.table import USD_EXTENSIONS as USD
+    from usd_artbody.formats.table import named
+
+    ext = Path(geometry).suffix.lower()
+    if ext in named("gltf").extensions:
+        return "Y", 1.0
+    if ext not in USD:
         return None, None
     layer = Sdf.Layer.FindOrOpen(str(geometry))
     if layer is None:

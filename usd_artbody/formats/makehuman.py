@@ -15,12 +15,19 @@ head, ``tail`` at the bone's tail (so the link runs along the bone with its real
 parents before children, the root ``free`` and the others ``ball``. Bone names become valid
 USD identifiers by :func:`joint_name` (``pelvis.L`` -> ``pelvis_L``); :func:`read_mhw` maps the
 file's bone names the same way.
+
+In the format table (:mod:`usd_artbody.formats.table`) ``.mhskel`` gives a skeleton
+(:func:`read_skeleton`) and ``.mhw`` weights (:func:`read_weights`). Neither file holds a
+position, so both need the base mesh's OBJ; :func:`base_mesh_of` finds it beside the file, by
+a fixed rule (no search elsewhere): ``<stem>.obj``, then ``base.obj``, then the folder's only
+``.obj``; with ``allow_outside`` also MakeHuman's own layout ``../3dobjs/base.obj``.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -200,3 +207,65 @@ def read_mhw(path: str | os.PathLike[str], joint_names: list[str], vertex_count:
             )
         np.add.at(out[:, column[bone]], idx, arr[:, 1].astype(np.float32))
     return out
+
+
+def base_mesh_of(path: str | os.PathLike[str], allow_outside: bool = False) -> Path:
+    """The base mesh OBJ a ``.mhskel`` or ``.mhw`` file is placed on: in its folder
+    ``<stem>.obj``, else ``base.obj``, else the folder's only ``.obj``; with *allow_outside*,
+    last MakeHuman's layout ``../3dobjs/base.obj`` (``data/rigs`` beside ``data/3dobjs``).
+
+    Raises
+    ------
+    InputError
+        No such OBJ, or several in the folder and none of the names above.
+    """
+    p = Path(path)
+    folder = p.parent
+    for cand in (folder / f"{p.stem}.obj", folder / "base.obj"):
+        if cand.is_file():
+            return cand
+    objs = sorted(q for q in folder.glob("*.obj") if q.is_file())
+    if len(objs) == 1:
+        return objs[0]
+    if allow_outside and (folder.parent / "3dobjs" / "base.obj").is_file():
+        return folder.parent / "3dobjs" / "base.obj"
+    found = f"{len(objs)} OBJ files ({', '.join(q.name for q in objs)})" if objs else "no OBJ"
+    raise InputError(
+        f"needs MakeHuman's base mesh beside it ({p.stem}.obj, base.obj or the folder's only "
+        f".obj; --allow-outside adds ../3dobjs/base.obj); the folder has {found}",
+        str(p),
+    )
+
+
+def read_skeleton(path: str | os.PathLike[str], *, allow_outside: bool = False) -> SkeletonSpec:
+    """The format table's skeleton reader: :func:`read_mhskel` on the base mesh
+    :func:`base_mesh_of` finds, named after the file (decimetres, Y up)."""
+    from usd_artbody.progress import report
+
+    obj = base_mesh_of(path, allow_outside)
+    report(f"MakeHuman skeleton {Path(path).name}: joints placed on {obj.name}")
+    return read_mhskel(path, obj_vertices(obj), Tf.MakeValidIdentifier(Path(path).stem))
+
+
+@dataclass(frozen=True)
+class MakeHumanWeights:
+    """A ``.mhw`` on its base mesh: ``weights[v, j]`` of the OBJ's vertex *v* (file order) for
+    joint ``joint_names[j]`` (the file's bones, by :func:`joint_name`, in file order)."""
+
+    source_file: str
+    mesh_file: str
+    joint_names: list[str]
+    weights: np.ndarray
+
+
+def read_weights(path: str | os.PathLike[str], *, allow_outside: bool = False) -> MakeHumanWeights:
+    """The format table's weights reader: a ``.mhw`` onto the base mesh :func:`base_mesh_of`
+    finds, one column per bone the file weights."""
+    data = _json(path, "MakeHuman weights (.mhw)")
+    bones = data.get("weights")
+    if not isinstance(bones, dict):
+        raise InputError("no 'weights' object", str(path))
+    obj = base_mesh_of(path, allow_outside)
+    names = [joint_name(b) for b in bones]
+    w = read_mhw(path, names, len(obj_vertices(obj)))
+    return MakeHumanWeights(str(path), str(obj), names, w)

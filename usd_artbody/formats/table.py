@@ -24,12 +24,23 @@ from pathlib import Path
 from typing import Any
 
 from usd_artbody.errors import InputError
-from usd_artbody.formats import bvh, gltf, inventor, obj, off, ply, skeleton_json, stl, usd
+from usd_artbody.formats import (
+    bvh,
+    gltf,
+    inventor,
+    makehuman,
+    obj,
+    off,
+    ply,
+    skeleton_json,
+    stl,
+    usd,
+)
 from usd_artbody.progress import report
 
 _MODULES = {
     m.__name__.rsplit(".", 1)[1]: m
-    for m in (inventor, obj, stl, ply, off, gltf, bvh, usd, skeleton_json)
+    for m in (inventor, obj, stl, ply, off, gltf, bvh, usd, skeleton_json, makehuman)
 }
 """Each format's module (or package), by :attr:`Format.name`: it defines ``read_<role>``."""
 
@@ -48,7 +59,8 @@ class Format:
     Attributes
     ----------
     name
-        Short name, also the module under :mod:`usd_artbody.formats` holding its readers.
+        Short name, also the module under :mod:`usd_artbody.formats` holding its readers (one
+        module may serve two rows: MakeHuman's ``.mhskel`` and ``.mhw``).
     extensions
         Lower-case, with the dot; the first is the usual one.
     reads
@@ -104,6 +116,10 @@ FORMATS: tuple[Format, ...] = (
     _format("usd", (".usd", ".usda", ".usdc", ".usdz"), ("geometry", "skeleton"),
             ("stage", "skeleton"), True, "USD"),
     _format("skeleton_json", (".json",), ("skeleton",), (), True, "artbody skeleton JSON"),
+    _format("makehuman", (".mhskel",), ("skeleton",), (), True,
+            "MakeHuman skeleton"),
+    _format("makehuman", (".mhw",), ("weights",), (), True,
+            "MakeHuman weights"),
 )  # fmt: skip
 """Every format, in the order the docs and ``--help`` list them."""
 
