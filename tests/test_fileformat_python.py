@@ -168,3 +168,55 @@ def test_elf_symbols_equal_binutils_nm():
 
     assert defined == nm_names("--defined-only") and len(defined) > 10_000
     assert undefined == nm_names("--undefined-only")
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        ({"rig": "1"}, "rig and clip read glTF (gltf, glb), not .obj"),
+        ({"clip": "Walk"}, "rig and clip read glTF"),
+        ({"rig": "maybe"}, "rig='maybe': expected 1 or 0"),
+    ],
+)
+def test_rig_arguments_need_gltf(args, says, tmp_path):
+    asset = tmp_path / "a.obj"
+    with pytest.raises(InputError) as err:
+        parse_args(asset, args)
+    assert says in str(err.value) and str(asset) in str(err.value)
+
+
+def test_rig_takes_no_geometry_arguments(tmp_path):
+    asset = tmp_path / "a.glb"
+    with pytest.raises(InputError) as err:
+        parse_args(asset, {"rig": "1", "upAxis": "Z", "skeleton": "human20"})
+    assert "skeleton, upAxis cannot go with it" in str(err.value), err.value
+
+
+@pytest.mark.parametrize("clip", [None, "animation_0"])
+def test_rig_layer_is_the_import_rig_commands_stage(clip, cache, tmp_path):
+    """rig=1 (and clip=NAME) give the stage 'artbody import-rig [--clip NAME]' writes."""
+    from pxr import Sdf
+
+    from usd_artbody.frontends import cli
+
+    asset = tmp_path / "CesiumMan.glb"
+    asset.write_bytes((DATA / "gltf" / "CesiumMan.glb").read_bytes())
+    args = {"clip": clip} if clip else {"rig": "1"}
+    steps = layer_content.plan(str(asset), parse_args(asset, args))
+    assert [s[0] for s in steps] == ["import-rig"] and steps[0][1]["clip"] == clip
+    layer = Sdf.Layer.OpenAsAnonymous(layer_content.content_for(asset, args))
+    ref = tmp_path / "ref.usda"
+    extra = ["--clip", clip] if clip else []
+    assert cli.main(["import-rig", str(asset), "-o", str(ref), "--no-journal", *extra]) == 0
+    theirs = Sdf.Layer.OpenAsAnonymous(str(ref))
+    assert layer.ExportToString() == theirs.ExportToString()
+    assert dict(layer.customLayerData)["artbody:clips"]["animation_0"][1] == 48.0
+    skel = [p for p in layer.rootPrims[0].nameChildren if p.typeName == "Xform"]
+    assert skel, "the rig's joints are on the layer"
+
+
+def test_unknown_clip_is_one_line_naming_the_file(cache, tmp_path):
+    asset = tmp_path / "CesiumMan.glb"
+    asset.write_bytes((DATA / "gltf" / "CesiumMan.glb").read_bytes())
+    out = layer_content.read_for_plugin(str(asset), "clip=Dance")
+    assert out.startswith(f"error\n{asset}") and "Dance" in out and out.count("\n") == 1, out

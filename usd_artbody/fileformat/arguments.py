@@ -39,6 +39,10 @@ ARGUMENTS: dict[str, str] = {
     "(as 'import --meters-per-unit')",
     "keepPrimitives": "1: keep Inventor Cube/Sphere/Cylinder/Cone as implicit USD prims",
     "name": "body prim name (default: the file name, or the skeleton's)",
+    "rig": "1 (glTF/GLB only): the layer holds the rig as it is, as 'artbody import-rig': "
+    "skeleton, the file's smooth skin, its animation clips as keys; 0 (default): geometry only",
+    "clip": "(glTF/GLB, implies rig=1) import only this animation, its time 0 at the stage's "
+    "start (as 'artbody import-rig --clip NAME')",
 }
 
 
@@ -54,6 +58,8 @@ class LayerArgs:
     meters_per_unit: float | None = None
     keep_primitives: bool = False
     name: str | None = None
+    rig: bool = False
+    clip: str | None = None
 
     def canonical(self) -> str:
         """The arguments in one stable text (part of the cache key)."""
@@ -111,7 +117,23 @@ def parse_args(asset: str | os.PathLike[str], args: dict[str, str]) -> LayerArgs
         meters_per_unit=mpu,
         keep_primitives=_flag(asset, "keepPrimitives", args.get("keepPrimitives", "0")),
         name=args.get("name"),
+        rig=_flag(asset, "rig", args.get("rig", "0")) or bool(args.get("clip")),
+        clip=args.get("clip") or None,
     )
+    if out.rig:
+        gltf = tuple(e.lstrip(".") for e in table.named("gltf").extensions)
+        if ext not in gltf:
+            raise InputError(
+                f"format arguments rig and clip read glTF ({', '.join(gltf)}), not .{ext}",
+                str(asset),
+            )
+        given = [k for k in ARGUMENTS if k not in ("rig", "clip", "name") and args.get(k)]
+        if given:
+            raise InputError(
+                f"format argument rig=1 (or clip) takes the rig as it is: {', '.join(given)} "
+                "cannot go with it (glTF states Y up and metres)",
+                str(asset),
+            )
     if ext == "bvh" and (out.bind or up or mpu is not None or out.keep_primitives):
         raise InputError(
             "format arguments bind, upAxis, metersPerUnit, keepPrimitives need geometry; "

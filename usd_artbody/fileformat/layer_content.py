@@ -3,7 +3,8 @@
 ``Usd.Stage.Open("robotcop.iv")`` reaches :func:`read_for_plugin` through the compiled
 ``SdfFileFormat`` shim. The content is made exactly as the CLI makes it: an
 :class:`~usd_artbody.commands.journal_store.EditSession` on a new stage runs the registry
-commands (``import``; ``new-body``; ``bind``; ``motion``) that the file format arguments ask
+commands (``import``; ``new-body``; ``bind``; ``motion``; ``import-rig``) that the file format
+arguments ask
 for (:mod:`.arguments`), with the parameters ``artbody import`` / ``new --from`` /
 ``bind --skeleton`` / ``motion`` pass.
 
@@ -54,9 +55,15 @@ def plan(asset: str, largs: LayerArgs) -> list[tuple[str, dict[str, Any]]]:
     Each matches a CLI path: geometry only is ``artbody import``; ``skeleton`` without
     ``bind`` is ``import`` then ``new-body`` (the skeleton goes into the imported body);
     ``bind=1`` is ``artbody bind FILE --skeleton SKELETON``; a ``.bvh`` is
-    ``artbody new --from FILE.bvh``; ``motion`` adds ``artbody motion``.
+    ``artbody new --from FILE.bvh``; ``motion`` adds ``artbody motion``; a glTF with ``rig=1``
+    (or ``clip=NAME``) is ``artbody import-rig FILE [--clip NAME]``.
     """
     from usd_artbody.commands import registry
+
+    if largs.rig:
+        params = {p.name: p.default for p in registry.get("import-rig").params}
+        params.update(rig=asset, clip=largs.clip, name=largs.name, allow_outside=False)
+        return [("import-rig", params)]
 
     steps: list[tuple[str, dict[str, Any]]] = []
     is_bvh = asset.lower().endswith(".bvh")
