@@ -517,3 +517,21 @@ def test_big_motion_parses_vectorised(tmp_path: Path) -> None:
     elapsed = time.perf_counter() - t0
     np.testing.assert_allclose(back.motion, big.motion, atol=5e-7)
     assert elapsed < 2.0, elapsed
+
+
+def test_new_from_bvh_takes_units_and_warns_on_an_absurd_figure(tmp_path: Path) -> None:
+    """A centimetre BVH read at the default 1 m/unit is a 72 m figure: a warning naming the
+    file; --meters-per-unit 0.01 makes the same numbers a 0.72 m stage, and the message says
+    what was assumed."""
+    src = BVH / "bvhio_example.bvh"
+    r = run_cli("new", tmp_path / "a.usda", "--from", src)
+    assert r.code == 0 and "read as Y up, 1 m/unit" in r.out, r
+    assert f"warning: {src}: the skeleton is 72.3 m across" in r.err, r
+    r = run_cli("new", tmp_path / "b.usda", "--from", src, "--meters-per-unit", "0.01")
+    assert r.code == 0 and "read as Y up, 0.01 m/unit" in r.out and "warning" not in r.err, r
+    stage = Usd.Stage.Open(str(tmp_path / "b.usda"))
+    assert stage.GetMetadata("metersPerUnit") == 0.01
+    stage_a = Usd.Stage.Open(str(tmp_path / "a.usda"))
+    joints_a = Body.find(stage_a).joints()
+    joints_b = Body.find(stage).joints()
+    assert len(joints_a) == len(joints_b) == 18  # the same numbers, only the unit differs

@@ -97,3 +97,33 @@ def test_bad_files_name_the_element(tmp_path: Path, base: np.ndarray) -> None:
     w.write_text("{not json")
     with pytest.raises(InputError, match=r"bad\.mhw: not a MakeHuman weights"):
         read_mhw(w, ["a"], 3)
+
+
+def test_table_reads_mhskel_and_mhw_on_the_obj_beside_them(tmp_path: Path) -> None:
+    """new --from default.mhskel: 163 joints at the vertex means, in decimetres, Y up; the
+    .mhw through the table is read_mhw's matrix; without an OBJ beside it, one clear line."""
+    from pxr import Usd, UsdGeom
+
+    from tests.helpers import run_cli
+    from usd_artbody.formats import table
+
+    out = tmp_path / "mh.usda"
+    r = run_cli("new", out, "--from", MH / "default.mhskel")
+    assert r.code == 0 and "163 joints" in r.out, r
+    stage = Usd.Stage.Open(str(out))
+    assert UsdGeom.GetStageMetersPerUnit(stage) == pytest.approx(0.1)
+    assert UsdGeom.GetStageUpAxis(stage) == "Y"
+    base = obj_vertices(MH / "makehuman_body.obj")
+    w = table.load_weights(MH / "default_weights.mhw")
+    assert w.mesh_file.endswith("makehuman_body.obj")
+    np.testing.assert_array_equal(
+        w.weights, read_mhw(MH / "default_weights.mhw", w.joint_names, len(base))
+    )
+    lone = tmp_path / "lone"
+    lone.mkdir()
+    (lone / "default.mhskel").write_text((MH / "default.mhskel").read_text())
+    r = run_cli("new", tmp_path / "x.usda", "--from", lone / "default.mhskel")
+    assert r.code == 1 and str(lone / "default.mhskel") in r.err and "base mesh" in r.err, r
+    assert r.err.count("\n") == 1, r.err
+    r = run_cli("new", tmp_path / "y.usda", "--from", MH / "default.mhskel", "--up-axis", "Z")
+    assert r.code == 1 and "states its own up axis" in r.err, r
