@@ -366,7 +366,7 @@ def test_bind_in_the_page(browser, folder: Path) -> None:
         assert all(p.joint_id is None for p in s.editor.scene.pieces)  # only geometry yet
         s.click_button("Bind")
         line = s.wait_line(1, "bind")
-        assert line.startswith("bind --report-picture ")
+        assert line == "bind"  # the page's candidate-table picture is drawn, not recorded
         wait_until(lambda: "per case" in s.editor.panels.bind_text.content, "bind report")
         text = s.editor.panels.bind_text.content
         assert "case 1" in text or "one-to-one" in text or ": " in text.split("per case")[1]

@@ -119,6 +119,7 @@ class Panels:
         self._joint_labels: dict[str, int] = {}
         self._playing = threading.Event()
         self._report_dir = Path(tempfile.mkdtemp(prefix="artbody-edit-"))
+        thread.own_folders.append(str(self._report_dir))
         self._bind_image = None
         scene.on_piece_click = self._piece_clicked
         self._build(title)

@@ -19,6 +19,7 @@ undo step and one recorded line, however the updates were split by load.
 
 from __future__ import annotations
 
+import os
 import queue
 import threading
 import time
@@ -29,8 +30,12 @@ from pathlib import Path
 from typing import Any
 
 from usd_artbody.commands.journal_store import EditSession
+from usd_artbody.commands.registry import PathConfinement
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.frontends.script import ParsedLine, format_command, parse_line, run_parsed
+
+#: Per command, the params that only draw for the page: run, never recorded.
+VIEW_ONLY: dict[str, tuple[str, ...]] = {"bind": ("report_picture",)}
 
 
 @dataclass
@@ -87,6 +92,8 @@ class StageThread:
         self.on_change = on_change
         self.on_outcome = on_outcome
         self.lines: list[str] = []  # every applied line, as `artbody run` takes them
+        # Folders the editor made for itself (the page's pictures): its lines may write there.
+        self.own_folders: list[str] = []
         self._queue: queue.Queue[Job | object] = queue.Queue()
         self._merge_key: Any = None  # the merge key of the last applied command
         self._merge_entry: Any = None  # and the journal entry it made
@@ -184,6 +191,16 @@ class StageThread:
         line = format_command(job.name, job.params)
         parsed = parse_line(line)
         assert parsed is not None
+        # What the line may read and write: the stage's folder and the editor's own.
+        confine = PathConfinement.of(
+            self.session.path, *(os.path.join(f, "_") for f in self.own_folders)
+        )
+        # Params that only draw for the page (the candidate-table picture) are not recorded:
+        # the line replays by `artbody run` anywhere.
+        view_only = VIEW_ONLY.get(job.name, ())
+        recorded = format_command(
+            job.name, {k: v for k, v in job.params.items() if k not in view_only}
+        )
         stack = self.session.journal.undo_stack
         merging = (
             job.merge is not None
@@ -197,16 +214,16 @@ class StageThread:
             self.session.undo()
             top = stack[-1] if stack else None
             try:
-                res = run_parsed(self.session, parsed)
+                res = run_parsed(self.session, parsed, confine=confine)
             except BaseException:
                 self.session.redo()  # put the merged step back as it was
                 raise
-            self.lines[-1] = res.line
+            self.lines[-1] = recorded
         else:
-            res = run_parsed(self.session, parsed)
-            self.lines.append(res.line)
+            res = run_parsed(self.session, parsed, confine=confine)
+            self.lines.append(recorded)
         new = stack[-1] if stack and stack[-1] is not top else None
         # Only a step this command made can be merged into (a no-op makes none).
         self._merge_key = job.merge if new is not None else None
         self._merge_entry = new
-        return Outcome("command", res.line, res.message, res.data, None, True)
+        return Outcome("command", recorded, res.message, res.data, None, True)
