@@ -103,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     reps = 5 if args.quick else 40
     ok = True
+    pose_500k = float("nan")
     for label, dense in (("demo body", False), ("500k-triangle body", True)):
         with tempfile.TemporaryDirectory() as tmp:
             import os
@@ -118,9 +119,11 @@ def main(argv: list[str] | None = None) -> int:
             med = statistics.median(ms)
             p90 = float(np.percentile(ms, 90))
             print(f"{label:20} ({tris:7d} tris) {name:5} median {med:7.1f} ms  p90 {p90:7.1f} ms")
-            if dense and name == "pose" and med > 100:
-                ok = False
+            if dense and name == "pose":
+                pose_500k = med
+                ok = ok and med <= 100
     print("pose of the 500k-triangle body <= 100 ms:", "yes" if ok else "NO")
+    print(f"RESULT editor pose_500k_ms={pose_500k:.1f}")
     return 0 if ok else 1
 
 

@@ -100,6 +100,7 @@ def main() -> None:
         print(f"  plugin open, warm cache     : {w:7.2f} s  ({w / c:.2f} x)")
         if k > 1.5 * c:
             sys.exit("plugin open costs more than 1.5 x the commands")
+        print(f"RESULT fileformat cold_ratio={k / c:.3f} warm_ratio={w / c:.3f}")
 
 
 if __name__ == "__main__":

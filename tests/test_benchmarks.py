@@ -31,6 +31,10 @@ CASES = {
     "bench_skinning": ("ratio", 0.1, 100.0),
     "bench_scale": ("peak_gib", 0.01, 4.0),
     "fuzz": ("failures", 0.0, 0.0),
+    "bench_binding_quality": ("CesiumMan", 91.5, 100.0),
+    "bench_fileformat": ("cold_ratio", 0.0, 1.5),
+    "bench_editor": ("pose_500k_ms", 0.0, 100.0),
+    "physics_consumers": ("newton_fk_deg", 0.0, 1e-3),
 }
 
 
