@@ -50,3 +50,20 @@ def test_readme_tour_runs(heading: str, tmp_path: Path) -> None:
     assert not robot.GetPrimAtPath("/robotcop/Geom")  # the imported meshes became the pieces
     for name in ("robotcop.usdz", "robotcop12.glb", "robotcop.png", "report.txt"):
         assert (tmp_path / name).stat().st_size > 0, name
+
+
+@pytest.mark.slow
+def test_readme_hand_it_on_runs(tmp_path: Path) -> None:
+    """The README's hand-on block as written: import-rig, export-gltf, export-physics, check."""
+    (block,) = _blocks_after("## Hand it on")
+    (tmp_path / "tests").symlink_to(REPO / "tests")
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}")
+    r = subprocess.run(
+        ["bash", "-e", "-c", block], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert r.returncode == 0, (r.stdout[-2000:], r.stderr[-2000:])
+    assert (tmp_path / "cesium_out.glb").read_bytes()[:4] == b"glTF"
+    rig = Usd.Stage.Open(str(tmp_path / "cesium.usda"))
+    assert rig.GetPrimAtPath("/CesiumMan") and rig.GetEndTimeCode() > rig.GetStartTimeCode()
+    physics = Usd.Stage.Open(str(tmp_path / "ragdoll_physics.usda"))
+    assert any(p.GetTypeName() == "PhysicsRevoluteJoint" for p in physics.Traverse())
