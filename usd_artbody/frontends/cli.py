@@ -160,6 +160,9 @@ def build_parser() -> argparse.ArgumentParser:
     from usd_artbody.fileformat.cli_commands import add_parsers as add_fileformat_parsers
 
     add_fileformat_parsers(sub)  # 'cat' and 'check-plugin'
+    from usd_artbody.batch.cli import add_parser as add_batch_parser
+
+    add_batch_parser(sub)  # 'batch' (Dask is imported only when it runs)
 
     p = sub.add_parser(
         "demo",
