@@ -63,7 +63,9 @@ def test_names_follow_the_glob_and_stay_unique(tmp_path: Path) -> None:
     recipe = _recipe(tmp_path, GOOD + 'exclude = ["lib/skip.iv"]\n')
     tasks = plan.make_tasks(recipe, tmp_path / "out")
     assert [t.name for t in tasks] == ["a__star", "b__star", "star"]
-    assert [t.input for t in tasks] == [str((lib / r).resolve()) for r in ("a/star.iv", "b/star.iv", "star.iv")]
+    assert [t.input for t in tasks] == [
+        str((lib / r).resolve()) for r in ("a/star.iv", "b/star.iv", "star.iv")
+    ]
     # two globs matching files of one name below their fixed parts: the second gets -2
     both = _recipe(tmp_path, GOOD.replace('"lib/**/*.iv"', '"lib/a/*.iv", "lib/b/*.iv"'))
     assert [t.name for t in plan.make_tasks(both, tmp_path / "o")] == ["star", "star-2"]
@@ -81,7 +83,11 @@ def test_one_input_runs_atomically_and_is_then_up_to_date(tmp_path: Path) -> Non
     broken, king = plan.make_tasks(recipe, out)
     row = worker.run_input(king)
     assert row["status"] == "ok", row["error"]
-    assert sorted(row["outputs"]) == ["king/artbody-batch.json", "king/king.skel.usda", "king/king.usda"]
+    assert sorted(row["outputs"]) == [
+        "king/artbody-batch.json",
+        "king/king.skel.usda",
+        "king/king.usda",
+    ]
     assert [s["step"] for s in row["steps"]] == [1, 2, 3, 4, 5, "save"]
     assert row["check"] == [{"errors": 0, "warnings": 0, "issues": []}]
     # the report's counts are the bind step's own message's

@@ -11,8 +11,10 @@
 - **Retries.** A bad input is a ``failed`` row, never an exception. A task that raises at the
   Dask level means its worker died (killed, out of memory): it is submitted again once, then
   its input is marked failed. The embedded cluster's scheduler is told
-  ``distributed.scheduler.allowed-failures = 0`` so this one retry is the only one; on an
-  existing cluster its own setting (Dask's default: 3) comes first.
+  ``distributed.scheduler.allowed-failures = 0`` so this one retry is the only one, and
+  ``worker-saturation = 1.0`` so a worker holds only the task it runs (a death takes no
+  queued input with it); on an existing cluster its own settings (Dask's defaults: 3 and
+  1.1) apply first.
 - **Progress.** On a terminal, one live line (done / failed / running / ETA); the manifest
   is rewritten after every input, so an interrupted batch resumes from it and the folders.
 """
@@ -94,6 +96,15 @@ def _warm() -> int:
     return os.getpid()
 
 
+# allowed-failures 0: a task whose worker dies fails at once (run_batch retries it once itself);
+# worker-saturation 1.0: a worker is sent a task only when its thread is free, so a worker that
+# dies takes only the input it was running with it, never one merely queued there.
+_SCHEDULER_CONFIG = {
+    "distributed.scheduler.allowed-failures": 0,
+    "distributed.scheduler.worker-saturation": 1.0,
+}
+
+
 @contextlib.contextmanager
 def open_client(
     scheduler: str | None = None,
@@ -111,7 +122,7 @@ def open_client(
             yield client
         return
     n = workers or usable_cores()
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    with dask.config.set(_SCHEDULER_CONFIG):
         cluster = distributed.LocalCluster(
             n_workers=n,
             threads_per_worker=1,

@@ -31,9 +31,7 @@ def counts(rows: list[dict[str, Any]]) -> dict[str, int]:
     return {s: c.get(s, 0) for s in STATUSES}
 
 
-def write_manifest(
-    outdir: str | os.PathLike[str], recipe: str, rows: list[dict[str, Any]]
-) -> Path:
+def write_manifest(outdir: str | os.PathLike[str], recipe: str, rows: list[dict[str, Any]]) -> Path:
     """Write ``OUTDIR/manifest.json`` atomically; return its path."""
     path = Path(outdir) / MANIFEST
     doc = {"recipe": recipe, "outdir": str(outdir), "counts": counts(rows), "rows": rows}

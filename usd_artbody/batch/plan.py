@@ -61,6 +61,7 @@ def _fixed_part(pattern: str) -> Path:
 
 def expand_inputs(recipe: Recipe) -> list[tuple[Path, Path]]:
     """Every ``(file, glob base)`` the recipe's inputs match less its excludes, in order."""
+
     def resolve(pattern: str) -> str:
         return pattern if os.path.isabs(pattern) else str(recipe.folder / pattern)
 
