@@ -26,6 +26,14 @@ from typing import Any
 from usd_artbody.batch.plan import DONE_FILE, PARTIAL, Task
 
 
+class StepFailed(Exception):
+    """Step *step* of an input raised *error*."""
+
+    def __init__(self, step: int, error: Exception) -> None:
+        super().__init__(f"step {step}: {_error_text(error)}")
+        self.step, self.error = step, error
+
+
 def _error_text(exc: BaseException) -> str:
     from usd_artbody.errors import ArtBodyError
     from usd_artbody.frontends.messages import user_text
@@ -66,7 +74,7 @@ def _rename_paths(steps: list[dict[str, Any]], tmp: Path, final: Path) -> None:
 def run_steps(task: Task, out: Path, steps: list[dict[str, Any]]) -> dict[str, Any]:
     """Run *task*'s steps on a new stage writing into *out*, appending one timing row per step
     to *steps* (kept when a step fails); the row's binding and check fields. Raises what the
-    failing step raised, noted with the step's number."""
+    failing step raised as a :class:`StepFailed`."""
     from usd_artbody.commands.journal_store import EditSession
     from usd_artbody.frontends.script import parse_words, read_lines, run_parsed
 
@@ -83,10 +91,9 @@ def run_steps(task: Task, out: Path, steps: list[dict[str, Any]]) -> dict[str, A
             for sl in read_lines(text, f"step {k}"):
                 try:
                     result = run_parsed(session, parse_words(sl.words))
-                except BaseException as exc:
+                except Exception as exc:
                     row["seconds"] = round(time.perf_counter() - start, 4)
-                    exc.add_note(f"step {k}")
-                    raise
+                    raise StepFailed(k, exc) from exc
                 row["message"] = result.message
                 name = sl.words[0]
                 if name == "bind" and isinstance(result.data, dict):
@@ -141,9 +148,7 @@ def run_input(task: Task, attempt: int = 1) -> dict[str, Any]:
         (tmp / DONE_FILE).write_text(json.dumps(row, indent=1), encoding="utf-8")
         _place(tmp, final)
     except Exception as exc:
-        steps = getattr(exc, "__notes__", None)
-        where = f"{steps[-1]}: " if steps else ""
-        row["error"] = f"{where}{_error_text(exc)}"
+        row["error"] = str(exc) if isinstance(exc, StepFailed) else _error_text(exc)
         row["status"] = "failed"
         row["outputs"] = []
         _rename_paths(row["steps"], tmp, final)
