@@ -260,3 +260,24 @@ def test_an_interrupted_cli_batch_resumes(client: Any, tmp_path: Path) -> None:
             assert row["status"] in ("ok", "failed")
     assert json.loads(res.out)["counts"]["skipped"] == len(done_before)
     _check_outputs(out, after)
+
+
+def test_the_benchmark_quick_mode_agrees() -> None:
+    if not MODELS.is_dir():
+        pytest.skip("Debian's inventor-data is not installed (apt-get install inventor-data)")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "bench_batch.py"), "--quick"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=REPO / "benchmarks",
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    last = proc.stdout.strip().splitlines()[-1]
+    assert last.startswith("RESULT batch speedup=")
+    figures = dict(w.split("=") for w in last.split()[2:])
+    assert float(figures["speedup"]) > 0
+    # one warm worker process against a fresh artbody process per input: a wide margin
+    assert float(figures["vs_serial"]) > 1.0, proc.stdout

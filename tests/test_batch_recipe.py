@@ -127,3 +127,23 @@ def test_summary_counts_slowest_and_failures() -> None:
     assert text[1:4] == ["slowest:", "      3.00 s  d", "      1.50 s  a"]
     assert text[4:] == ["failures:", "  bb  step 1: a.iv: bad"]
     json.dumps(rows)  # rows are plain JSON
+
+
+def test_the_live_line_counts_and_estimates() -> None:
+    import io
+
+    from usd_artbody.batch.engine import Progress
+
+    stream = io.StringIO()
+    p = Progress(4, stream)
+    p.show(2)
+    assert stream.getvalue() == "\r0/4 done (0 failed), 2 running, ETA ?   "
+    p.start -= 10.0  # 10 s ago
+    p.done, p.failed = 1, 1
+    p.show(2)
+    line = stream.getvalue().split("\r")[-1]
+    assert line.startswith("2/4 done (1 failed), 2 running, ETA ")
+    eta = float(line.split("ETA ")[1].split(" s")[0])
+    assert 9.5 <= eta <= 11  # 2 done in 10 s: 2 left take 10 s more
+    p.close()
+    assert stream.getvalue().endswith("\n")
