@@ -147,3 +147,27 @@ def test_the_live_line_counts_and_estimates() -> None:
     assert 9.5 <= eta <= 11  # 2 done in 10 s: 2 left take 10 s more
     p.close()
     assert stream.getvalue().endswith("\n")
+
+
+def test_the_cli_says_in_one_line_what_is_wrong(tmp_path: Path, monkeypatch) -> None:
+    import sys
+
+    from tests.helpers import run_cli
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('inputs = ["*.iv"]\nsteps = ["bind --mode sideways"]\n')
+    res = run_cli("batch", bad, "-o", tmp_path / "out")
+    assert res.code == 1
+    assert res.err.count("\n") == 1 and f"{bad}: step 1: " in res.err
+    assert not (tmp_path / "out").exists()
+    good = tmp_path / "recipe.toml"
+    good.write_text(GOOD)
+    (tmp_path / "lib").mkdir()
+    (tmp_path / "lib" / "a.iv").write_text("#Inventor V2.1 ascii\n")
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if the extra were missing
+    res = run_cli("batch", good, "-o", tmp_path / "out")
+    assert res.code == 1
+    assert res.err.strip().endswith('pip install "usd-artbody[batch]" (dask[distributed])')
+    assert not (tmp_path / "out").exists()
+    res = run_cli("batch", good, "-o", tmp_path / "out", "--workers", "0")
+    assert res.code == 1 and "--workers must be >= 1" in res.err

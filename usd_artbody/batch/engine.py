@@ -16,7 +16,8 @@
   queued input with it); on an existing cluster its own settings (Dask's defaults: 3 and
   1.1) apply first.
 - **Progress.** On a terminal, one live line (done / failed / running / ETA); the manifest
-  is rewritten after every input, so an interrupted batch resumes from it and the folders.
+  is rewritten as inputs finish (at most every :data:`MANIFEST_EVERY` s); an interrupted
+  batch resumes from the completion records in the folders.
 """
 
 from __future__ import annotations
@@ -41,6 +42,9 @@ from usd_artbody.errors import CommandError
 
 DASK_NEEDED = 'artbody batch needs Dask: pip install "usd-artbody[batch]" (dask[distributed])'
 LOCK_FILE = ".artbody-batch.lock"
+#: The manifest is rewritten after a finished input at most this often (and at the end): the
+#: completion records in the folders, not the manifest, are what a resumed batch trusts.
+MANIFEST_EVERY = 1.0
 
 
 def usable_cores() -> int:
@@ -217,6 +221,8 @@ def run_batch(
     *scheduler* or a new LocalCluster of *workers*). *force*: redo inputs that are up to date.
     *progress*: the stream for the live line (None: quiet).
     """
+    if client is None:
+        _import_dask()  # before anything is written: the one line saying what to install
     out = Path(outdir).resolve()
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -299,6 +305,7 @@ def _run_tasks(
     pending = len(futures)
     progress.show(min(slots, pending))
     queue = distributed.as_completed(futures)
+    written = time.monotonic()
     try:
         for fut in queue:
             i, attempt = where.pop(fut.key)
@@ -319,7 +326,9 @@ def _run_tasks(
                 progress.done += 1
             else:
                 progress.failed += 1
-            write_manifest(out, str(recipe.path), rows)
+            if time.monotonic() - written >= MANIFEST_EVERY or not pending:
+                write_manifest(out, str(recipe.path), rows)
+                written = time.monotonic()
             progress.show(min(slots, pending))
     finally:
         progress.close()
