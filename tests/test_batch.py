@@ -163,7 +163,7 @@ def test_a_worker_killed_mid_task_is_retried_once(client: Any, tmp_path: Path) -
     while batch.is_alive():
         time.sleep(0.1)
         try:
-            states = client.run(_tasks)
+            states = client.run(_tasks, on_error="ignore")  # a restarting worker: left out
             processing = client.processing()
         except Exception:  # a worker restarting
             continue
