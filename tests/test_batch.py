@@ -143,55 +143,67 @@ def _tasks(dask_worker: Any) -> tuple[list[str], int, int]:
     return executing, held, os.getpid()
 
 
-def test_a_worker_killed_mid_task_is_retried_once(client: Any, tmp_path: Path) -> None:
-    lib = tmp_path / "lib"
-    lib.mkdir()
-    for name in ("once.glb", "twice.glb"):  # binding CesiumMan takes a few seconds
-        shutil.copy(DATA / "gltf" / "CesiumMan.glb", lib / name)
-    # the checks make each input take a few seconds: time to be killed in the middle
-    steps = GEOMETRY_STEPS + ["check --warnings"] * 12
-    recipe = load_recipe(_write_recipe(lib, ["*.glb"], steps))
-    out = tmp_path / "out"
+def _run_killing(client: Any, recipe: Any, out: Path, kills: set[int]) -> tuple[Any, set[int]]:
+    """Run *recipe* (one input) and kill the worker process running attempt N, N in *kills*,
+    0.3 s into it. Returns the batch's result and the attempts killed."""
     done: dict[str, Any] = {}
     batch = threading.Thread(
         target=lambda: done.update(result=engine.run_batch(recipe, out, client=client))
     )
     batch.start()
-    plan_kills = {"once": {1}, "twice": {1, 2}}
-    killed: set[tuple[str, int]] = set()
+    killed: set[int] = set()
     seen: dict[str, float] = {}
     while batch.is_alive():
         time.sleep(0.1)
         try:
             states = client.run(_tasks, on_error="ignore")  # a restarting worker: left out
-            processing = client.processing()
-        except Exception:  # a worker restarting
+        except Exception:
             continue
-        for addr, (keys, held, pid) in states.items():
+        for keys, _, pid in states.values():
             for key in keys:
-                name, attempt = key.split("-")[2], int(key.split("-")[3])
-                if attempt not in plan_kills.get(name, ()) or (name, attempt) in killed:
+                attempt = int(key.split("-")[3])
+                if attempt not in kills or attempt in killed:
                     continue
-                if held != 1 or len(processing.get(addr, ())) != 1:  # not alone there
-                    continue
-                if time.monotonic() - seen.setdefault(key, time.monotonic()) < 0.3:
-                    continue
-                os.kill(pid, signal.SIGKILL)
-                killed.add((name, attempt))
+                if time.monotonic() - seen.setdefault(key, time.monotonic()) >= 0.3:
+                    os.kill(pid, signal.SIGKILL)
+                    killed.add(attempt)
     batch.join()
-    assert killed == {("once", 1), ("twice", 1), ("twice", 2)}
-    rows = {r["name"]: r for r in done["result"].rows}
-    assert rows["once"]["status"] == "ok" and rows["once"]["attempts"] == 2
-    assert rows["twice"]["status"] == "failed"
-    assert rows["twice"]["error"].startswith("its worker died 2 time(s)")
-    assert not (out / "twice").exists()
+    return done["result"], killed
+
+
+def test_a_worker_killed_mid_task_is_retried_once(client: Any, tmp_path: Path) -> None:
+    lib = tmp_path / "lib"
+    lib.mkdir()
+    for name in ("once.glb", "twice.glb"):  # binding CesiumMan takes a second or two
+        shutil.copy(DATA / "gltf" / "CesiumMan.glb", lib / name)
+    # the checks make each input take a few seconds: time to be killed in the middle
+    steps = GEOMETRY_STEPS + ["check --warnings"] * 12
+    out = tmp_path / "out"
+    # one input per batch: a killed worker holds no other input
+    once, killed = _run_killing(
+        client, load_recipe(_write_recipe(lib, ["once.glb"], steps)), out, {1}
+    )
+    assert killed == {1}
+    row = once.rows[0]
+    assert row["status"] == "ok" and row["attempts"] == 2, row
     assert sorted(p.name for p in (out / "once").iterdir()) == [
         "artbody-batch.json",
         "once.skel.usda",
         "once.usda",
     ]
-    assert read_manifest(out)["rows"] == done["result"].rows
-    _check_outputs(out, done["result"].rows)
+    assert read_manifest(out)["rows"] == once.rows
+    _check_outputs(out, once.rows)
+
+    twice, killed = _run_killing(
+        client, load_recipe(_write_recipe(lib, ["twice.glb"], steps)), out, {1, 2}
+    )
+    assert killed == {1, 2}
+    row = twice.rows[0]
+    assert row["status"] == "failed" and row["attempts"] == 2, row
+    assert row["error"].startswith("its worker died 2 time(s)")
+    assert not (out / "twice").exists()
+    assert read_manifest(out)["rows"] == twice.rows
+    assert not (out / plan.PARTIAL).exists()
 
 
 def test_an_interrupted_cli_batch_resumes(client: Any, tmp_path: Path) -> None:
