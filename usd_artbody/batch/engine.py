@@ -74,28 +74,20 @@ def _import_dask() -> Any:
     return distributed
 
 
-_WARM_MODULES = (
-    "usd_artbody.commands",
-    "usd_artbody.frontends.script",
-    "usd_artbody.formats.table",
-    "usd_artbody.formats.inventor",
-    "usd_artbody.formats.gltf",
-    "usd_artbody.formats.bvh",
-    "usd_artbody.binding.bind",
-    "usd_artbody.binding.bone_heat",
-    "usd_artbody.stage.validation",
-    "trimesh",
-    "scipy.sparse.linalg",
-)
-
-
 def _warm() -> int:
-    """Run on each worker before the tasks: import USD and the commands once."""
-    import importlib
+    """Run on each worker before the tasks: import USD, the readers and the binding once."""
+    import scipy.sparse.linalg  # noqa: F401
+    import trimesh  # noqa: F401
 
-    for name in _WARM_MODULES:
-        with contextlib.suppress(ImportError):
-            importlib.import_module(name)
+    import usd_artbody.binding.bind
+    import usd_artbody.binding.bone_heat
+    import usd_artbody.commands
+    import usd_artbody.formats.bvh
+    import usd_artbody.formats.gltf
+    import usd_artbody.formats.inventor
+    import usd_artbody.formats.table
+    import usd_artbody.frontends.script
+    import usd_artbody.stage.validation  # noqa: F401
 
     return os.getpid()
 

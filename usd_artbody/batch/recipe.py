@@ -30,7 +30,6 @@ batch before it starts, naming the recipe and the step.
 
 from __future__ import annotations
 
-import importlib
 import os
 import string
 import sys
@@ -43,7 +42,7 @@ from usd_artbody.errors import InputError
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10 takes the backport (declared in the 'batch' extra)
-    tomllib = importlib.import_module("tomli")
+    import tomli as tomllib  # type: ignore[import-not-found]
 
 FIELDS = ("input", "stem", "name", "out")
 _KEYS = ("inputs", "steps", "exclude", "stage", "journal")
