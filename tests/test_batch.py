@@ -145,16 +145,15 @@ def _tasks(dask_worker: Any) -> tuple[list[str], int, int]:
 
 def _run_killing(client: Any, recipe: Any, out: Path, kills: set[int]) -> tuple[Any, set[int]]:
     """Run *recipe* (one input) and kill the worker process running attempt N, N in *kills*,
-    0.3 s into it. Returns the batch's result and the attempts killed."""
+    as soon as the worker says it is executing it. Returns the result and the attempts killed."""
     done: dict[str, Any] = {}
     batch = threading.Thread(
         target=lambda: done.update(result=engine.run_batch(recipe, out, client=client))
     )
     batch.start()
     killed: set[int] = set()
-    seen: dict[str, float] = {}
     while batch.is_alive():
-        time.sleep(0.1)
+        time.sleep(0.05)
         try:
             states = client.run(_tasks, on_error="ignore")  # a restarting worker: left out
         except Exception:
@@ -164,9 +163,8 @@ def _run_killing(client: Any, recipe: Any, out: Path, kills: set[int]) -> tuple[
                 attempt = int(key.split("-")[3])
                 if attempt not in kills or attempt in killed:
                     continue
-                if time.monotonic() - seen.setdefault(key, time.monotonic()) >= 0.3:
-                    os.kill(pid, signal.SIGKILL)
-                    killed.add(attempt)
+                os.kill(pid, signal.SIGKILL)
+                killed.add(attempt)
     batch.join()
     return done["result"], killed
 
@@ -177,7 +175,7 @@ def test_a_worker_killed_mid_task_is_retried_once(client: Any, tmp_path: Path) -
     for name in ("once.glb", "twice.glb"):  # binding CesiumMan takes a second or two
         shutil.copy(DATA / "gltf" / "CesiumMan.glb", lib / name)
     # the checks make each input take a few seconds: time to be killed in the middle
-    steps = GEOMETRY_STEPS + ["check --warnings"] * 12
+    steps = GEOMETRY_STEPS + ["check --warnings"] * 24
     out = tmp_path / "out"
     # one input per batch: a killed worker holds no other input
     once, killed = _run_killing(
