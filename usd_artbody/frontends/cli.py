@@ -183,6 +183,10 @@ def build_parser() -> argparse.ArgumentParser:
     editor_server.add_arguments(p)
     p.set_defaults(handler=editor_server.run)
 
+    from usd_artbody.batch.cli import add_parser as add_batch_parser
+
+    add_batch_parser(sub)  # 'batch' (Dask is imported only when it runs)
+
     p = sub.add_parser(
         "demo",
         help="run the paper's experiment on built-in data: skeleton, binding, walk, pictures",
