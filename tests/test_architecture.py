@@ -35,8 +35,10 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     # boundary, physics
     ("core", ("formats", "animation", "binding", "stage", "physics")),
     ("commands", ("commands",)),
-    ("services", ("fileformat", "batch")),
-    ("frontends", ("frontends",)),
+    ("services", ("fileformat",)),
+    # the doors: the CLI and its script runner, the shell, usdview, the browser editor, and
+    # batch (a recipe of script lines over many inputs)
+    ("frontends", ("frontends", "batch")),
 ]
 
 

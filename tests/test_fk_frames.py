@@ -82,7 +82,8 @@ def _per_time(stage, paths, times) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_read_local_frames_equals_per_time_reads_and_fk() -> None:
-    from usd_artbody.kinematics.rig import read_local, read_local_frames
+    from usd_artbody.animation.keys import read_local_frames
+    from usd_artbody.kinematics.rig import read_local
 
     stage, body, rig = _sampled_body(30, np.random.default_rng(3))
     times, q, t = read_local_frames(body, rig)

@@ -30,9 +30,10 @@ import numpy as np
 from pxr import Sdf, Tf, Usd, Vt
 
 from usd_artbody.animation.interpolation import JointKeys, evaluate, usd_reproduces
+from usd_artbody.kinematics.rig import Rig
 from usd_artbody.model import joint_types as jt
 from usd_artbody.model import schema as S
-from usd_artbody.model.body import ORIENT_OP, TRANSLATE_OP, Joint, write_local
+from usd_artbody.model.body import ORIENT_OP, TRANSLATE_OP, Body, Joint, write_local
 from usd_artbody.stage.authoring import clear_time_samples, set_attr
 
 _VT = Sdf.ValueTypeNames
@@ -324,3 +325,12 @@ def extend_time_range(stage: Usd.Stage, times: np.ndarray) -> None:
         hi = max(hi, stage.GetEndTimeCode())
     stage.SetStartTimeCode(lo)
     stage.SetEndTimeCode(hi)
+
+
+def read_local_frames(body: Body, rig: Rig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The authored local transforms of *rig*'s joints at every time any of them is sampled:
+    ``(times (F,), orient (F, n, 4), translate (F, n, 3))``, rest values where a joint has no
+    opinion. Reads each attribute's samples in bulk (:func:`read_samples`), many times faster
+    than :func:`~usd_artbody.kinematics.rig.read_local` per time; feed the result to
+    :func:`~usd_artbody.kinematics.fk.propagate_rigid_frames` with ``rig.parents``."""
+    return read_samples(body.stage, rig.paths, rig.rest_orient, rig.rest_translate)

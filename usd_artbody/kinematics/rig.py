@@ -216,14 +216,3 @@ def read_local(body: Body, rig: Rig, time: float | None = None) -> tuple[np.ndar
     for i, p in enumerate(rig.paths):
         q[i], t[i] = Joint(stage.GetPrimAtPath(p)).local_transform(tc)
     return q, t
-
-
-def read_local_frames(body: Body, rig: Rig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The authored local transforms of *rig*'s joints at every time any of them is sampled:
-    ``(times (F,), orient (F, n, 4), translate (F, n, 3))``, rest values where a joint has no
-    opinion. Reads each attribute's samples in bulk (:func:`~usd_artbody.animation.keys.
-    read_samples`), many times faster than :func:`read_local` per time; feed the result to
-    :func:`~usd_artbody.kinematics.fk.propagate_rigid_frames` with ``rig.parents``."""
-    from usd_artbody.animation.keys import read_samples
-
-    return read_samples(body.stage, rig.paths, rig.rest_orient, rig.rest_translate)
