@@ -165,6 +165,12 @@ def test_every_menu_item_on_a_stage_on_disk(host_cls, answer, tmp_path: Path) ->
         select=[f"{ARM}/l_elbow/l_wrist/finger", f"{ARM}/l_elbow"],
         expect="moved #21",
     )
+    run(
+        (*joints, "Move Joint..."),
+        {"offset": "0.02 0 0"},
+        select=[f"{ARM}/l_elbow/finger"],
+        expect="in its parent's frame",
+    )
     # A static stage: usdview's frame is 0, the time field empty; a typed time keys.
     run(("Pose", "Pose Joint..."), {"values": -45, "time": 4}, [f"{ARM}/l_elbow"], expect="time 4")
     run(

@@ -435,6 +435,35 @@ def reparent(ctx, joint, parent) -> Result:
     return Result(f"moved #{jid} {src} -> {dst}", {"id": jid, "path": str(dst)})
 
 
+@command(
+    "move",
+    "move a joint (and its subtree) to another place, keeping its type, limits, pose and id",
+    [
+        _JOINT,
+        Param("at", "vec3", "put the joint at this world position (its parent as posed now)"),
+        Param("offset", "vec3", "put it at this offset in its parent's frame"),
+    ],
+)
+def move(ctx, joint, at, offset) -> Result:
+    body = _body(ctx)
+    j = body.joint(joint)
+    if (at is None) == (offset is None):
+        raise CommandError("move: give --at X Y Z or --offset X Y Z")
+    parent_prim = j.prim.GetParent()
+    if at is not None:
+        inv = np.linalg.inv(_world(parent_prim))
+        rest_t = (inv @ np.array([*at, 1.0]))[:3]
+    else:
+        rest_t = np.asarray(offset, dtype=np.float64)
+    ctx.touch(j.path)
+    with _refusal("move"):
+        body.move_joint(j, rest_t)
+    return Result(
+        f"moved #{j.id} {j.path} to {' '.join(f'{v:g}' for v in rest_t)} in its parent's frame",
+        {"id": j.id, "path": str(j.path), "restTranslate": [float(v) for v in rest_t]},
+    )
+
+
 @contextmanager
 def _refusal(command_name: str) -> Iterator[None]:
     """Translate the model's refusal of an edit into this command's error, its message

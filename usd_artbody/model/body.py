@@ -571,6 +571,21 @@ class Body:
             _rebase_local(layer, dst, old_q, old_t, new_q, new_t)
         return Joint(self.stage.GetPrimAtPath(dst))
 
+    def move_joint(self, joint: Joint | int | str, rest_translate: npt.ArrayLike) -> Joint:
+        """Move a joint's rest place to *rest_translate* (in its parent's frame), its subtree
+        with it; its rest orientation, id and authored pose relative to rest (default and time
+        samples) are kept. The paper's editor moves a joint over the geometry this way."""
+        j = self.joint(joint)
+        new_t = np.asarray(rest_translate, dtype=np.float64).reshape(3)
+        if not np.all(np.isfinite(new_t)):
+            raise ModelError(f"{j.name} (#{j.id}): a rest place must be finite, not {new_t}")
+        old_q, old_t = j.rest_orient, j.rest_translate
+        layer = self.layer
+        with Sdf.ChangeBlock():
+            set_attr(layer, j.path, S.REST_TRANSLATE, _VT.Double3, Gf.Vec3d(*map(float, new_t)))
+            _rebase_local(layer, j.path, old_q, old_t, old_q, new_t)
+        return j
+
     def delete_joint(self, joint: Joint | int | str) -> list[int]:
         """Delete a joint and everything below it from the edit layer; returns the ids
         removed (the joint's first, then its descendants', breadth first). Ids are never

@@ -5,6 +5,8 @@ Controls (viser GUI handles) and what they send:
 - **Joints**: the joint tree as a list (a dropdown; clicking a piece of skin selects its joint
   too), the selected joint's values, type, limits and link; rename, reparent, delete and
   ``set`` (type, axis, limits, link length);
+- **Move joint**: with *move on click* ticked, a click on the mesh moves the selected joint
+  (its subtree with it) to the depth centre of the mesh under the cursor (``move --at``);
 - **Add joint**: with *place on click* ticked, a click on the mesh adds a joint under the
   selected one at the depth centre of the mesh under the cursor (``add-joint --at``);
 - **Pose**: one slider per DOF, its range the joint's limits (``pose``; a drag is one step);
@@ -142,6 +144,7 @@ class Panels:
             self.set_button = gui.add_button("Apply type, axis, limits, link")
             self.parent_box = gui.add_dropdown("parent", [NO_JOINT], initial_value=NO_JOINT)
             self.reparent_button = gui.add_button("Reparent")
+            self.move_box = gui.add_checkbox("move on click", False)
             self.delete_button = gui.add_button("Delete joint", color="red")
         with gui.add_folder("Add joint"):
             self.place_box = gui.add_checkbox("place on click", False)
@@ -373,6 +376,9 @@ class Panels:
     def _piece_clicked(self, piece: Piece, event) -> None:
         if _from_program(event):
             return
+        if self.move_box.value and self.selected is not None:
+            self.thread.call(lambda s: self._place(piece, event, move=True))
+            return
         if not self.place_box.value:
             if piece.joint_id is not None:
                 self.select(piece.joint_id)
@@ -380,8 +386,9 @@ class Panels:
         self.thread.call(lambda s: self._place(piece, event))
 
     # -- stage thread: placing, syncing ---------------------------------------------------------
-    def _place(self, piece: Piece, event) -> None:
-        """Add a joint at the depth centre of *piece* under the click's ray (a command)."""
+    def _place(self, piece: Piece, event, move: bool = False) -> None:
+        """Add a joint (or, with *move*, move the selected one) at the depth centre of *piece*
+        under the click's ray: one ``add-joint --at`` (``move --at``) command."""
         snap = self.scene.last
         if snap is None:
             return
@@ -396,6 +403,9 @@ class Panels:
             self._status("the click missed the mesh")
             return
         at = (frame[:3, :3] @ local + frame[:3, 3]).tolist()
+        if move and self.selected is not None:
+            self.command("move", {"joint": f"#{self.selected}", "at": [float(v) for v in at]})
+            return
         params: dict[str, Any] = {
             "name": self.new_name.value,
             "type": self.new_type.value,

@@ -62,6 +62,7 @@ DISPLAY = {
     "delete": "Delete Joint...",
     "rename": "Rename Joint...",
     "reparent": "Reparent Joint...",
+    "move": "Move Joint...",
     "set": "Set Joint Properties...",
     "set-root": "Set Root Transform...",
     "pose": "Pose Joint...",
