@@ -69,7 +69,7 @@ _GLB_MAGIC = b"glTF"
 _CHUNK_JSON = 0x4E4F534A
 _CHUNK_BIN = 0x004E4942
 
-_COMPONENT_DTYPES = {
+_COMPONENT_DTYPES: dict[int, np.dtype[Any]] = {
     5120: np.dtype("<i1"),
     5121: np.dtype("<u1"),
     5122: np.dtype("<i2"),
@@ -377,7 +377,7 @@ def read_skin(doc: Document, skin: int) -> GltfSkin:
         if record.skin != skin:
             continue
         joints_arr = new_index[record.joints] if record.joints is not None else None
-        if joints_arr is None or record.weights is None:
+        if joints_arr is None or record.joints is None or record.weights is None:
             raise doc.error("a skinned primitive needs JOINTS_0 and WEIGHTS_0", record.where)
         mats = graph.world[joints] @ file_ibm
         fs = record.faceset
@@ -745,6 +745,8 @@ class Document:
     ) -> np.ndarray:
         data, view_offset, view_length, stride = self._view(view)
         size = dtype.itemsize
+        elem_shape: tuple[int, ...]
+        elem_strides: tuple[int, ...]
         if len(shape) == 2:  # matrices: columns padded to 4 bytes
             n = shape[0]
             column = -(-n * size // 4) * 4
@@ -914,7 +916,7 @@ def _read_scene_primitives(doc: Document) -> list[_Primitive]:
     records: list[_Primitive] = []
     skipped: list[str] = []
     meshes = doc.array("meshes")
-    stack = [(n, ()) for n in reversed(doc.scene_roots())]
+    stack: list[tuple[int, tuple[str, ...]]] = [(n, ()) for n in reversed(doc.scene_roots())]
     visits = 0
     while stack:
         n, names = stack.pop()

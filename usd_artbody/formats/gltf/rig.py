@@ -231,7 +231,7 @@ def write_usdskel(
     skel = UsdSkel.Skeleton.Define(stage, root_path.AppendChild("Skel"))
     xf = UsdGeom.Xformable(skel.GetPrim())
     xf.AddTransformOp().Set(Gf.Matrix4d(np.diag([rig.scale] * 3 + [1.0]).T.tolist()))
-    tokens = []
+    tokens: list[str] = []
     for i, name in enumerate(rig.names):
         p = int(rig.parents[i])
         tokens.append(name if p < 0 else f"{tokens[p]}/{name}")

@@ -119,6 +119,7 @@ class AsciiParser:
     def _scan(self) -> tuple[int, str, int, int]:
         """Read the next token: (kind, text, start, end); kind 0 at end of file."""
         m = _TOKEN.match(self.text, self.pos)
+        assert m is not None  # every part of _TOKEN is optional: it matches, maybe empty
         kind = m.lastindex
         if kind is None:
             end = m.end()

@@ -361,19 +361,19 @@ class BinaryParser:
             count = self.u32(f"the value count of {field_name}")
         width = _FLOAT_WIDTH.get(base)
         if width is not None:
-            values = self._array(">f4", count * width, field_name, count)
+            array = self._array(">f4", count * width, field_name, count)
             if base == "Matrix":
-                return values.astype(np.float64).reshape(-1, 4, 4)
-            values = values.astype(np.float32)
-            return values if width == 1 else values.reshape(-1, width)
+                return array.astype(np.float64).reshape(-1, 4, 4)
+            array = array.astype(np.float32)
+            return array if width == 1 else array.reshape(-1, width)
         if base == "Time":
             return self._array(">f8", count, field_name, count).astype(np.float64)
         dtype = _INT_DTYPE.get(base)
         if dtype is not None:
-            values = self._array(dtype, count, field_name, count)
+            array = self._array(dtype, count, field_name, count)
             if base == "Bool":
-                return values != 0
-            return values.astype(np.uint32 if dtype == ">u4" else np.int32)
+                return array != 0
+            return array.astype(np.uint32 if dtype == ">u4" else np.int32)
         if count * 4 > len(self.data) - self.pos:
             raise self.error(f"{field_name} claims {count} values, more than the bytes left", at)
         if base == "Node":
@@ -403,7 +403,7 @@ class BinaryParser:
         if base in ("String", "Name", "Enum"):
             return self.string(f"the value of {field_name}")
         if base == "BitMask":
-            flags = []
+            flags: list[str] = []
             while True:
                 flag = self.string(f"a flag of {field_name}")
                 if not flag:

@@ -1242,6 +1242,8 @@ class _Traversal:
             return False
         f = node.fields
         coord_index = f.get("coordIndex")
+        if coord_index is None:  # uniform_corners would say None: the general code reads it
+            return False
         found = shapes.uniform_corners(coord_index, len(coords))
         if found is None:
             return False
@@ -1294,6 +1296,7 @@ class _Traversal:
             if normals_out is None:
                 normals_interp = None
         colors_out, colors_interp = self._spread(color_values, indices, len(points))
+        color: tuple[float, float, float] | None
         if colors_out is not None:
             color = _color(colors_out[0])
             if np.all(colors_out == colors_out[0]):

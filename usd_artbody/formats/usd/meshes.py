@@ -236,10 +236,7 @@ class _Reader:
         }
         normals = self._normals(mesh, sizes, linear)
         display = self._primvar(mesh.GetDisplayColorPrimvar(), sizes, path, "displayColor")
-        base = dict(
-            source_file=self.source,
-            orientation=str(orientation),
-        )
+        winding = str(orientation)
         ancestors = tuple(str(p.name) for p in path.GetParentPath().GetPrefixes())
         starts = np.cumsum(counts) - counts
         subsets = self._subsets(mesh)
@@ -258,7 +255,8 @@ class _Reader:
                     group_path=ancestors,
                     colors=colors[0] if colors else None,
                     colors_interpolation=colors[1] if colors else None,
-                    **base,
+                    orientation=winding,
+                    source_file=self.source,
                 )
             )
             return
@@ -297,7 +295,8 @@ class _Reader:
                     group_path=group_path,
                     colors=colors[0] if colors else None,
                     colors_interpolation=colors[1] if colors else None,
-                    **base,
+                    orientation=winding,
+                    source_file=self.source,
                 )
             )
 

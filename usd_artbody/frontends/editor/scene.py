@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pxr import Usd, UsdGeom
@@ -31,6 +32,9 @@ from usd_artbody.model import schema as S
 from usd_artbody.model.body import Body
 from usd_artbody.stage.authoring import has_api
 from usd_artbody.stage.render import palette
+
+if TYPE_CHECKING:  # viser is an optional extra (usd-artbody[edit])
+    import viser
 
 BODY_NODE = "/artbody"
 BALL_COLOR = (40, 40, 40)
@@ -82,7 +86,7 @@ class Piece:
     vertices: np.ndarray  # in the node's parent frame
     faces: np.ndarray
     color: tuple[int, int, int]
-    handle: object = None
+    handle: viser.MeshHandle | None = None
 
 
 @dataclass
@@ -93,7 +97,7 @@ class _Skin:
     joint_indices: np.ndarray
     weights: np.ndarray
     color: tuple[int, int, int]
-    handle: object = None
+    handle: viser.MeshHandle | None = None
 
 
 @dataclass
@@ -170,11 +174,11 @@ class SceneView:
         self.color_by = "joint"  # or "display": the skin's own display colours
         self.pieces: list[Piece] = []
         self._skins: list[_Skin] = []
-        self._frames: dict[int, object] = {}
-        self._balls: dict[int, object] = {}
+        self._frames: dict[int, viser.FrameHandle] = {}
+        self._balls: dict[int, viser.IcosphereHandle] = {}
         self._structure: tuple | None = None
-        self._root = None
-        self._bones = None
+        self._root: viser.FrameHandle | None = None
+        self._bones: viser.LineSegmentsHandle | None = None
         self.selected: int | None = None
         self.last: Snapshot | None = None
         self.rebuilds = 0
@@ -311,8 +315,9 @@ class SceneView:
 
     def _clickable(self, piece: Piece) -> None:
         handle = piece.handle
+        assert handle is not None  # _rebuild sends the mesh before making it clickable
 
-        @handle.on_click  # type: ignore[union-attr]
+        @handle.on_click
         def _(event) -> None:
             if self.on_piece_click is not None:
                 self.on_piece_click(piece, event)
@@ -367,9 +372,8 @@ class SceneView:
 
             skin = skinning_matrices(snap.body_space, self._bind)
             for s in self._skins:
-                s.handle.vertices = lbs(s.rest, s.joint_indices, s.weights, skin).astype(  # type: ignore[union-attr]
-                    np.float32
-                )
+                assert s.handle is not None  # _rebuild sent every skin's mesh
+                s.handle.vertices = lbs(s.rest, s.joint_indices, s.weights, skin).astype(np.float32)
 
     def select(self, joint_id: int | None) -> None:
         """Highlight joint *joint_id*'s ball (view state: not a command)."""
@@ -379,4 +383,4 @@ class SceneView:
         for jid, color in ((old, BALL_COLOR), (joint_id, SELECTED_COLOR)):
             ball = self._balls.get(jid) if jid is not None else None
             if ball is not None:
-                ball.color = color  # type: ignore[attr-defined]
+                ball.color = color
