@@ -21,9 +21,9 @@ import math
 import os
 import re
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
 from usd_artbody.errors import CommandError
 
@@ -246,13 +246,26 @@ def add_arguments(parser: argparse.ArgumentParser, cmd: Command) -> None:
 class _Deprecated(argparse.Action):
     """An old spelling of an option: stores as the new one does and warns once per use."""
 
-    def __init__(self, option_strings, dest, new_flag: str, is_flag: bool = False, **kw) -> None:
+    def __init__(
+        self,
+        option_strings: Sequence[str],
+        dest: str,
+        new_flag: str,
+        is_flag: bool = False,
+        **kw: Any,
+    ) -> None:
         if is_flag:
             kw["nargs"] = 0
         self.new_flag, self.is_flag = new_flag, is_flag
         super().__init__(option_strings, dest, **kw)
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:  # type: ignore
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: str | Sequence[Any] | None,
+        option_string: str | None = None,
+    ) -> None:
         warnings.warn(
             f"{option_string} is deprecated: use {self.new_flag}", FutureWarning, stacklevel=2
         )
@@ -298,7 +311,7 @@ class ValueParser(argparse.ArgumentParser):
 class _Parser(ValueParser):
     """An argparse parser that raises CommandError instead of exiting."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise CommandError(f"{self.prog}: {message}")
 
 

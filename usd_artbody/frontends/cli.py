@@ -33,7 +33,7 @@ import sys
 import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -63,7 +63,14 @@ def formats_help(role: str) -> str:
 class _IntermixedSubparsers(argparse._SubParsersAction):
     """Subcommands whose words are parsed intermixed: values before or after options."""
 
-    def __call__(self, parser, namespace, values, option_string=None):  # type: ignore[override]
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: str | Sequence[Any] | None,
+        option_string: str | None = None,
+    ) -> None:
+        assert values is not None  # nargs=PARSER: the command word, then the words after it
         name, words = values[0], values[1:]
         if self.dest is not argparse.SUPPRESS:
             setattr(namespace, self.dest, name)
@@ -86,7 +93,7 @@ class _Parser(ValueParser):
         super().__init__(*args, **kwargs)
         self.register("action", "parsers", _IntermixedSubparsers)
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         # One line, as for every other error; the usage is one --help away.
         self.exit(
             EXIT_USAGE, f"{self.prog}: error: {user_text(message)} (see '{self.prog} --help')\n"

@@ -196,8 +196,8 @@ def run_demo(
     from usd_artbody.model.body import Body
 
     rig = Rig.from_body(Body.find(stage), 2 * CYCLE)
-    q, t = read_local(ed.body, rig, 2 * CYCLE)
-    world = rig.world_matrices(q, t)
+    q, translations = read_local(ed.body, rig, 2 * CYCLE)
+    world = rig.world_matrices(q, translations)
     shoulder = world[rig.names.index("r_shoulder")][:3, 3]
     target = shoulder + np.array([-0.1, 0.05, 0.45]) * unit
     # The reach starts from the walk's end: key every joint of the chain there first, or a

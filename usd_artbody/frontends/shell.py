@@ -279,15 +279,19 @@ class Shell(cmd.Cmd):
             self._say(result.message)
 
     # -- completion -----------------------------------------------------------------------------
-    def complete(self, text: str, state: int) -> str | None:
+    # typeshed declares Cmd.complete -> list[str] | None; it returns one match (a str) or None
+    def complete(self, text: str, state: int) -> str | None:  # type: ignore[override]
         """readline's completer: as :class:`cmd.Cmd`'s, with a space after a unique match."""
         if state == 0:
             super().complete(text, 0)
             matches = self.completion_matches
+            assert matches is not None  # Cmd.complete(text, 0) just stored the completer's list
             if len(matches) == 1 and not matches[0].endswith("/"):
                 self.completion_matches = [matches[0] + " "]
+        matches = self.completion_matches
+        assert matches is not None  # set by the state-0 call that starts every completion
         try:
-            return self.completion_matches[state]
+            return matches[state]
         except IndexError:
             return None
 

@@ -27,7 +27,7 @@ import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,6 +36,9 @@ from usd_artbody.frontends.editor.picking import depth_centre, to_frame
 from usd_artbody.frontends.editor.scene import Piece, SceneView, Snapshot
 from usd_artbody.frontends.editor.stage_thread import Outcome, StageThread
 from usd_artbody.model.body import Body
+
+if TYPE_CHECKING:  # viser is an optional extra (usd-artbody[edit])
+    import viser
 
 JOINT_TYPES = ("revolute", "prismatic", "cylindrical", "universal", "ball", "free", "fixed")
 AXES = ("X", "Y", "Z")
@@ -114,7 +117,7 @@ class Panels:
         self._info: JointInfo | None = None
         self._sliders: list[Any] = []
         self._slider_key: tuple | None = None
-        self._timeline = None
+        self._timeline: viser.GuiSliderHandle[float] | None = None
         self._timeline_key: tuple | None = None
         self._joint_labels: dict[str, int] = {}
         self._playing = threading.Event()
@@ -167,7 +170,7 @@ class Panels:
             self.history = gui.add_markdown("")
         self.save_button = gui.add_button("Save", color="green")
         self.quit_button = gui.add_button("Quit")
-        self.gizmo = None
+        self.gizmo: viser.TransformControlsHandle | None = None
         self._wire()
 
     def _wire(self) -> None:
@@ -313,6 +316,7 @@ class Panels:
     async def _on_gizmo(self, event) -> None:
         if _from_program(event) or event.phase != "end" or self._info is None:
             return
+        assert self.gizmo is not None  # only the gizmo's own updates call this
         target = [float(v) for v in self.gizmo.position]  # the handle, not the page's node
         root = self._joint_labels.get(self.ik_root.value)
         params: dict[str, Any] = {
@@ -442,7 +446,7 @@ class Panels:
 
     def _sync_list(self, snap: Snapshot) -> None:
         rig = snap.rig
-        labels = {NO_JOINT: None}
+        labels: dict[str, int | None] = {NO_JOINT: None}
         if rig is not None:
             depth = np.zeros(rig.count, dtype=int)
             for i in range(rig.count):
@@ -547,7 +551,7 @@ class Panels:
             if self._timeline is not None:
                 self._timeline.remove()
             with self.timeline_folder:
-                self._timeline = self.server.gui.add_slider(
+                self._timeline = timeline = self.server.gui.add_slider(
                     "time",
                     min=float(start),
                     max=float(end),
@@ -555,7 +559,7 @@ class Panels:
                     initial_value=float(self.frame),
                     marks=tuple((float(k), "◆") for k in keys) or None,
                 )
-            self._timeline.on_update(self._on_timeline)
+            timeline.on_update(self._on_timeline)
             self._timeline_key = key
         self._set(self._timeline, float(self.frame))
         self._set(self.frame_box, float(self.frame))
@@ -571,13 +575,13 @@ class Panels:
         i = int(np.flatnonzero(snap.rig.ids == self._info.id)[0])
         _, end = snap.rig.link_points(snap.root @ snap.body_space)
         if self.gizmo is None:
-            self.gizmo = self.server.scene.add_transform_controls(
+            self.gizmo = gizmo = self.server.scene.add_transform_controls(
                 "/ik_target",
                 scale=0.15 * self.scene.extent,
                 disable_rotations=True,
                 position=end[i],
             )
-            self.gizmo.on_update(self._on_gizmo)
+            gizmo.on_update(self._on_gizmo)
         else:
             self.gizmo.position = end[i]
             self.gizmo.visible = True

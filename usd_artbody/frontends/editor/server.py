@@ -91,10 +91,10 @@ class EditorServer:
         offset = [0.0, 0.4 * ext, 1.6 * ext] if up == "Y" else [1.6 * ext, -0.4 * ext, 0.4 * ext]
         if up == "Z":
             offset = [0.0, -1.6 * ext, 0.4 * ext]
-        self.server.initial_camera.look_at = tuple(float(c) for c in centre)
-        self.server.initial_camera.position = tuple(
-            float(c + o) for c, o in zip(centre, offset, strict=True)
-        )
+        x, y, z = (float(c) for c in centre)
+        self.server.initial_camera.look_at = (x, y, z)
+        x, y, z = (float(c + o) for c, o in zip(centre, offset, strict=True))
+        self.server.initial_camera.position = (x, y, z)
 
     def _client_connected(self, client) -> None:
         ext = self.scene.extent
