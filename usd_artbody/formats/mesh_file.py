@@ -26,6 +26,7 @@ byte (binary STL/PLY) or the element row (PLY).
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,22 @@ def decode_text(data: bytes, source: str, what: str) -> str:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError:
         return data.decode("latin-1")
+
+
+_CHUNK = 1 << 20
+"""Characters of text split into lines at a time (a list of every line of a large file would
+take several times the file's size)."""
+
+
+def text_lines(text: str) -> Iterator[str]:
+    """``text.splitlines()``, a chunk at a time: each chunk ends just after a ``\\n``, so the
+    lines are the same as splitting the whole text."""
+    start = 0
+    while start < len(text):
+        end = text.find("\n", start + _CHUNK) if len(text) - start > _CHUNK else -1
+        end = len(text) if end < 0 else end + 1
+        yield from text[start:end].splitlines()
+        start = end
 
 
 def stem_name(source: str) -> str:

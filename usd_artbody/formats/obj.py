@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import os
 import warnings
+from array import array
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,6 +34,7 @@ from usd_artbody.formats.mesh_file import (
     decode_text,
     read_mesh_file,
     stem_name,
+    text_lines,
     uniform_or_constant,
 )
 from usd_artbody.formats.names import unique_names
@@ -41,6 +44,7 @@ from usd_artbody.formats.resolver import AssetFolder, OutsideFolder
 from usd_artbody.model.faceset import FaceSet, face_corners
 
 _MTL_DEFAULT_KD = (0.8, 0.8, 0.8)
+_NO_COLOR = (0.0, 0.0, 0.0)
 
 
 _OBJ_SKIPPED = frozenset({"l", "p", "curv", "curv2", "surf", "cstype", "deg", "bmat", "step"})
@@ -53,18 +57,30 @@ _OBJ_IGNORED = frozenset(
 )  # fmt: skip
 
 
+def _doubles() -> array[float]:
+    return array("d")
+
+
+def _ints() -> array[int]:
+    return array("q")
+
+
 @dataclass
 class _ObjData:
-    vertices: list[list[float]] = field(default_factory=list)
-    vertex_colors: list[list[float] | None] = field(default_factory=list)
-    vertex_lines: list[int] = field(default_factory=list)
-    normals: list[list[float]] = field(default_factory=list)
-    corner_v: list[int] = field(default_factory=list)
-    corner_vn: list[int] = field(default_factory=list)
-    face_counts: list[int] = field(default_factory=list)
-    face_lines: list[int] = field(default_factory=list)
-    face_group: list[int] = field(default_factory=list)
-    face_material: list[int] = field(default_factory=list)
+    """What the parse collects, in flat typed arrays (8 bytes a number, not a Python object
+    each: a list of lists of floats per vertex took ~30 bytes of memory per byte of OBJ)."""
+
+    vertices: array[float] = field(default_factory=_doubles)  # x y z, flat
+    vertex_colors: array[float] = field(default_factory=_doubles)  # r g b, flat (0 if none)
+    vertex_has_color: bytearray = field(default_factory=bytearray)
+    vertex_lines: array[int] = field(default_factory=_ints)
+    normals: array[float] = field(default_factory=_doubles)  # flat
+    corner_v: array[int] = field(default_factory=_ints)
+    corner_vn: array[int] = field(default_factory=_ints)
+    face_counts: array[int] = field(default_factory=_ints)
+    face_lines: array[int] = field(default_factory=_ints)
+    face_group: array[int] = field(default_factory=_ints)
+    face_material: array[int] = field(default_factory=_ints)
     groups: dict[tuple[str | None, str | None], int] = field(default_factory=dict)
     materials: dict[str, int] = field(default_factory=dict)
     mtllibs: list[tuple[str, int]] = field(default_factory=list)
@@ -97,7 +113,9 @@ def load_obj(path: str | os.PathLike[str], allow_outside: bool = False) -> list[
     """
     data, source = read_mesh_file(path)
     text = decode_text(data, source, "OBJ")
+    del data  # the text is all the parse needs
     obj = _parse_obj(text, source)
+    del text
     if not obj.face_counts:
         raise MeshFileError("no faces", source)
     materials = _load_mtllibs(obj, source, AssetFolder.of(source, allow_outside))
@@ -115,25 +133,25 @@ def load_obj(path: str | os.PathLike[str], allow_outside: bool = False) -> list[
     return facesets
 
 
-def _obj_lines(text: str) -> list[tuple[int, list[str]]]:
+def _obj_lines(text: str) -> Iterator[tuple[int, list[str]]]:
     """(line number, tokens) of each non-empty statement; continuations and comments done."""
-    out = []
-    lines = text.splitlines()
-    i = 0
-    while i < len(lines):
-        number = i + 1
-        line = lines[i]
-        i += 1
-        while line.endswith("\\") and i < len(lines):
-            line = line[:-1] + " " + lines[i]
-            i += 1
+    lines = text_lines(text)
+    number = 0
+    for line in lines:
+        number += 1
+        first = number
+        while line.endswith("\\"):
+            more = next(lines, None)
+            if more is None:
+                break
+            number += 1
+            line = line[:-1] + " " + more
         hash_at = line.find("#")
         if hash_at >= 0:
             line = line[:hash_at]
         tokens = line.split()
         if tokens:
-            out.append((number, tokens))
-    return out
+            yield first, tokens
 
 
 def _parse_obj(text: str, source: str) -> _ObjData:
@@ -160,20 +178,22 @@ def _parse_obj(text: str, source: str) -> _ObjData:
             values = numbers(tokens, line)
             if len(values) not in (3, 4, 6):
                 raise fail(f"'v' needs 3, 4 or 6 numbers, got {len(values)}", line, False)
-            obj.vertices.append(values[:3])
-            obj.vertex_colors.append(values[3:6] if len(values) == 6 else None)
+            obj.vertices.extend(values[:3])
+            colored = len(values) == 6
+            obj.vertex_colors.extend(values[3:6] if colored else _NO_COLOR)
+            obj.vertex_has_color.append(colored)
             obj.vertex_lines.append(line)
         elif key == "vn":
             values = numbers(tokens, line)
             if len(values) != 3:
                 raise fail(f"'vn' needs 3 numbers, got {len(values)}", line, False)
-            obj.normals.append(values)
+            obj.normals.extend(values)
         elif key == "f" or key == "fo":
             if len(tokens) < 4:
                 raise fail(f"a face needs at least 3 vertices, got {len(tokens) - 1}", line)
             if group_id < 0:
                 group_id = obj.groups.setdefault((obj_name, group), len(obj.groups))
-            n_v, n_vn = len(obj.vertices), len(obj.normals)
+            n_v, n_vn = len(obj.vertices) // 3, len(obj.normals) // 3
             for corner in tokens[1:]:
                 parts = corner.split("/")
                 try:
@@ -282,11 +302,11 @@ def _parse_mtl(path: Path) -> dict[str, tuple[float, float, float] | None]:
 def _obj_facesets(
     obj: _ObjData, kd: dict[str, tuple[float, float, float] | None], source: str
 ) -> list[FaceSet]:
-    vertices = np.array(obj.vertices, dtype=np.float64).reshape(-1, 3)
-    corner_v = np.array(obj.corner_v, dtype=np.int64)
-    counts = np.array(obj.face_counts, dtype=np.int64)
+    vertices = np.frombuffer(obj.vertices, dtype=np.float64).reshape(-1, 3)
+    corner_v = np.frombuffer(obj.corner_v, dtype=np.int64)
+    counts = np.frombuffer(obj.face_counts, dtype=np.int64)
     starts = np.cumsum(counts) - counts
-    face_lines = np.array(obj.face_lines, dtype=np.int64)
+    face_lines = np.frombuffer(obj.face_lines, dtype=np.int64)
     bad = corner_v >= len(vertices)
     if bad.any():
         corner = int(np.argmax(bad))
@@ -301,23 +321,23 @@ def _obj_facesets(
         line = obj.vertex_lines[int(np.argmin(finite))]
         raise MeshFileError("vertex is not finite", source, f"line {line}")
     vertex_colors = None
-    with_color = [c is not None for c in obj.vertex_colors]
-    if with_color and all(with_color):
-        vertex_colors = np.array(obj.vertex_colors, dtype=np.float64)
-    elif any(with_color):
+    with_color = np.frombuffer(obj.vertex_has_color, dtype=np.uint8)
+    if len(with_color) and with_color.all():
+        vertex_colors = np.frombuffer(obj.vertex_colors, dtype=np.float64).reshape(-1, 3)
+    elif with_color.any():
         warnings.warn(
             f"{source}: only some vertices have colours; vertex colours ignored",
             MeshWarning,
             stacklevel=3,
         )
-    normals = np.array(obj.normals, dtype=np.float64).reshape(-1, 3)
-    corner_vn = np.array(obj.corner_vn, dtype=np.int64)
+    normals = np.frombuffer(obj.normals, dtype=np.float64).reshape(-1, 3)
+    corner_vn = np.frombuffer(obj.corner_vn, dtype=np.int64)
     material_kd = np.full((len(obj.materials), 3), np.nan)
     for name, m in obj.materials.items():
         if kd.get(name) is not None:
             material_kd[m] = kd[name]
-    face_group = np.array(obj.face_group, dtype=np.int64)
-    face_material = np.array(obj.face_material, dtype=np.int64)
+    face_group = np.frombuffer(obj.face_group, dtype=np.int64)
+    face_material = np.frombuffer(obj.face_material, dtype=np.int64)
 
     # the faces of every group at once (a stable sort), not one scan of all faces per group
     by_group = np.argsort(face_group, kind="stable")

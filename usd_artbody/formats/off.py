@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 import os
 import re
+from array import array
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -18,6 +20,7 @@ from usd_artbody.formats.mesh_file import (
     decode_text,
     read_mesh_file,
     stem_name,
+    text_lines,
     uniform_or_constant,
 )
 from usd_artbody.formats.numbers import plain_float, plain_int
@@ -46,18 +49,32 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
     """
     data, source = read_mesh_file(path)
     text = decode_text(data, source, "OFF")
-    lines = []
-    for number, raw in enumerate(text.splitlines(), start=1):
-        tokens = raw.split("#", 1)[0].split()
-        if tokens:
-            lines.append((number, tokens))
+    del data
+    # one line at a time, into flat typed arrays: a list of every line's tokens and a list of
+    # floats per vertex took ~25 bytes of memory per byte of file
+    lines = _statements(text)
+    last = 0
 
     def fail(message: str, number: int) -> MeshFileError:
         return MeshFileError(message, source, f"line {number}")
 
-    if not lines:
+    def following(what: str) -> tuple[int, list[str]]:
+        nonlocal last
+        item = next(lines, None)
+        if item is None:
+            raise MeshFileError(
+                f"expected {n_vertices} vertex and {n_faces} face lines, the file ends first "
+                f"(truncated?) in the {what} lines",
+                source,
+                f"line {last}",
+            )
+        last = item[0]
+        return item
+
+    first = next(lines, None)
+    if first is None:
         raise MeshFileError("not an OFF file (only comments)", source)
-    number, tokens = lines[0]
+    number, tokens = first
     m = _OFF_KEYWORD.match(tokens[0])
     if m is None:
         raise fail(f"not an OFF file (header {tokens[0]!r})", number)
@@ -65,38 +82,35 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
     if four or n_dim or "BINARY" in tokens[1:2]:
         raise fail(f"{' '.join(tokens[:2])} files are not supported", number)
     rest = tokens[1:]
-    cursor = 1
     if not rest:
-        if len(lines) < 2:
+        second = next(lines, None)
+        if second is None:
             raise fail("no counts line", number)
-        number, rest = lines[1]
-        cursor = 2
+        number, rest = second
+    last = number
     try:
         n_vertices, n_faces = plain_int(rest[0]), plain_int(rest[1])
     except (IndexError, ValueError):
         raise fail("the counts line needs vertex, face and edge counts", number) from None
     if n_vertices < 0 or n_faces <= 0:
         raise fail("no faces" if n_faces == 0 else "negative count", number)
-    if len(lines) < cursor + n_vertices + n_faces:
-        raise MeshFileError(
-            f"expected {n_vertices} vertex and {n_faces} face lines, the file ends first "
-            "(truncated?)",
-            source,
-            f"line {lines[-1][0]}",
-        )
     need = 3 + (3 if has_normal else 0)
-    vertex_rows = []
-    for number, tokens in lines[cursor : cursor + n_vertices]:
+    width = need + (3 if has_color else 0)
+    flat = array("d")
+    for _ in range(n_vertices):
+        number, tokens = following("vertex")
         try:
             row = [plain_float(t) for t in tokens]
         except ValueError:
             raise fail(f"bad number in vertex line {' '.join(tokens)!r}", number) from None
-        if len(row) < need + (3 if has_color else 0) or not all(map(math.isfinite, row[:3])):
-            raise fail(f"a vertex line needs {need + (3 if has_color else 0)} numbers", number)
-        vertex_rows.append(row[: need + (3 if has_color else 0)])
-    table = np.array(vertex_rows, dtype=np.float64).reshape(n_vertices, -1)
-    counts, indices, face_colors = [], [], []
-    for number, tokens in lines[cursor + n_vertices : cursor + n_vertices + n_faces]:
+        if len(row) < width or not all(map(math.isfinite, row[:3])):
+            raise fail(f"a vertex line needs {width} numbers", number)
+        flat.extend(row[:width])
+    table = np.frombuffer(flat, dtype=np.float64).reshape(n_vertices, width)
+    counts, indices, rgb_flat = array("q"), array("q"), array("d")
+    all_colored = True
+    for _ in range(n_faces):
+        number, tokens = following("face")
         try:
             k = plain_int(tokens[0])
             face = [plain_int(t) for t in tokens[1 : 1 + k]]
@@ -109,22 +123,26 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
             raise fail(f"vertex index out of range ({n_vertices} vertices)", number)
         counts.append(k)
         indices.extend(face)
-        face_colors.append(extra[:3] if len(extra) in (3, 4) else None)
+        if all_colored and len(extra) in (3, 4):
+            rgb_flat.extend(extra[:3])
+        else:
+            all_colored = False
+    del text
     color, colors, interpolation = None, None, None
     if has_color:
         rgb = table[:, need : need + 3]
         color, colors = uniform_or_constant(byte_colors(rgb, bool(np.max(rgb) > 1.0)))
         interpolation = "vertex" if colors is not None else None
-    elif all(c is not None for c in face_colors):
-        rgb = np.array(face_colors, dtype=np.float64)
+    elif all_colored:
+        rgb = np.frombuffer(rgb_flat, dtype=np.float64).reshape(-1, 3)
         color, colors = uniform_or_constant(byte_colors(rgb, bool(np.max(rgb) > 1.0)))
         interpolation = "uniform" if colors is not None else None
     return [
         FaceSet(
             name=stem_name(source),
             points=table[:, :3],
-            face_vertex_counts=counts,
-            face_vertex_indices=indices,
+            face_vertex_counts=np.frombuffer(counts, dtype=np.int64),
+            face_vertex_indices=np.frombuffer(indices, dtype=np.int64),
             color=color,
             normals=table[:, 3:6] if has_normal else None,
             normals_interpolation="vertex" if has_normal else None,
@@ -133,6 +151,14 @@ def load_off(path: str | os.PathLike[str]) -> list[FaceSet]:
             colors_interpolation=interpolation,
         )
     ]
+
+
+def _statements(text: str) -> Iterator[tuple[int, list[str]]]:
+    """(line number, tokens) of each line with tokens, comments dropped."""
+    for number, raw in enumerate(text_lines(text), start=1):
+        tokens = raw.split("#", 1)[0].split()
+        if tokens:
+            yield number, tokens
 
 
 def read_geometry(path: str | os.PathLike[str], *, allow_outside: bool = False) -> list[FaceSet]:
