@@ -185,11 +185,17 @@ def gen_bvh(path: Path, target: int) -> None:
 
 
 def gen_skeleton_json(path: Path, target: int) -> None:
-    """A chain of joints filling *target* (about 110 bytes a joint)."""
+    """Chains of 10 joints under one root, filling *target* (about 110 bytes a joint); a
+    single chain thousands deep crashes the process (see docs/reliability.md)."""
     n = max(2, target // 110)
     joints = [{"name": "j0", "parent": None, "type": "free", "position": [0.0, 0.0, 0.0]}]
     joints += [
-        {"name": f"j{k}", "parent": f"j{k - 1}", "type": "ball", "position": [0.0, k * 0.01, 0]}
+        {
+            "name": f"j{k}",
+            "parent": "j0" if k % 10 == 1 else f"j{k - 1}",
+            "type": "ball",
+            "position": [k * 1e-4, (k % 10) * 0.01, 0.0],
+        }
         for k in range(1, n)
     ]
     doc = {"format": "artbody-skeleton/1", "name": "Chain", "upAxis": "Y", "joints": joints}

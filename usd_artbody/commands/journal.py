@@ -46,6 +46,11 @@ class Snapshot:
     info: dict = field(default_factory=dict)
     children: list[str] = field(default_factory=list)
     properties: list[str] = field(default_factory=list)
+    unchanged: list[str] = field(default_factory=list)
+    """Properties (of :attr:`properties`) the command left as they were: not kept in
+    :attr:`store` (the before and after copies would be equal), and left as they are by a
+    restore. Most commands change one or two of a prim's dozen attributes; copying them all
+    twice took ~18 KB a ``pose``."""
 
     @classmethod
     def take(cls, layer: Sdf.Layer, path: Sdf.Path, deep: bool) -> Snapshot:
@@ -109,12 +114,38 @@ class Snapshot:
             if not spec.HasInfo(k) or spec.GetInfo(k) != v:
                 spec.SetInfo(k, v)
         if self.path != Sdf.Path.absoluteRootPath:
-            for prop in list(spec.properties):
-                spec.RemoveProperty(prop)
-            for name in self.properties:
-                prop_path = self.path.AppendProperty(name)
-                Sdf.CopySpec(self.store, prop_path, layer, prop_path)
+            self._restore_properties(layer, spec)
         _reorder_children(layer, spec, self.children)
+
+    def _restore_properties(self, layer: Sdf.Layer, spec) -> None:
+        """Make *spec*'s properties :attr:`properties`, in that order: the stored ones copied
+        back (in place where they exist, which keeps their place), the unchanged ones left."""
+        keep = set(self.unchanged)
+        wanted = set(self.properties)
+        current = [p.name for p in spec.properties]
+        staying = [n for n in current if n in wanted]
+        in_order = staying + [n for n in self.properties if n not in set(staying)]
+        if not keep.issubset(current):
+            missing = sorted(keep.difference(current))
+            raise RuntimeError(f"journal: {self.path} lost {missing} (not this journal's layer?)")
+        stash = None
+        if in_order != self.properties:
+            # a property the command removed goes back in the middle: rebuild them all
+            stash = Sdf.Layer.CreateAnonymous(".usda")
+            Sdf.CreatePrimInLayer(stash, self.path)
+            for name in self.unchanged:
+                prop_path = self.path.AppendProperty(name)
+                Sdf.CopySpec(layer, prop_path, stash, prop_path)
+            wanted = set()
+        for prop in list(spec.properties):
+            if prop.name not in wanted:
+                spec.RemoveProperty(prop)
+        for name in self.properties:
+            prop_path = self.path.AppendProperty(name)
+            if name not in keep:
+                Sdf.CopySpec(self.store, prop_path, layer, prop_path)
+            elif stash is not None:
+                Sdf.CopySpec(stash, prop_path, layer, prop_path)
 
 
 def _reorder_children(layer: Sdf.Layer, spec, order: list[str]) -> None:
@@ -134,6 +165,44 @@ def _reorder_children(layer: Sdf.Layer, spec, order: list[str]) -> None:
             edit.Add(a, b)
             if not layer.Apply(edit):
                 raise RuntimeError(f"journal: cannot reorder {src}")
+
+
+def _attribute_fields(spec) -> dict | None:
+    """An attribute spec's fields (values and time samples included); None for anything else
+    and for connections (list proxies, which do not compare by value)."""
+    if not isinstance(spec, Sdf.AttributeSpec):
+        return None
+    keys = spec.ListInfoKeys()
+    if "connectionPaths" in keys:
+        return None
+    return {k: spec.GetInfo(k) for k in keys}
+
+
+def _same(a: dict | None, b: dict | None) -> bool:
+    if a is None or b is None or a.keys() != b.keys():
+        return False
+    try:
+        return all(bool(a[k] == b[k]) for k in a)
+    except (TypeError, ValueError):
+        return False
+
+
+def _drop_unchanged(before: Snapshot, after: Snapshot) -> None:
+    """Leave out of both shallow copies of a prim the attributes equal in both."""
+    if before.deep or not (before.exists and after.exists) or before.store is None:
+        return
+    if after.store is None or before.path == Sdf.Path.absoluteRootPath:
+        return
+    b_prim, a_prim = before.store.GetPrimAtPath(before.path), after.store.GetPrimAtPath(after.path)
+    for name in [n for n in before.properties if n in set(after.properties)]:
+        b_prop, a_prop = b_prim.properties.get(name), a_prim.properties.get(name)
+        if b_prop is None or a_prop is None:
+            continue
+        if _same(_attribute_fields(b_prop), _attribute_fields(a_prop)):
+            b_prim.RemoveProperty(b_prop)
+            a_prim.RemoveProperty(a_prop)
+            before.unchanged.append(name)
+            after.unchanged.append(name)
 
 
 @dataclass
@@ -178,6 +247,8 @@ class Recorder:
     def finish(self) -> Entry:
         """Take the after-copies of everything touched and return the entry."""
         self.entry.after = [Snapshot.take(self.layer, s.path, s.deep) for s in self.entry.before]
+        for before, after in zip(self.entry.before, self.entry.after, strict=True):
+            _drop_unchanged(before, after)
         return self.entry
 
     def rollback(self) -> None:

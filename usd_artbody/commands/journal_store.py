@@ -306,6 +306,7 @@ def _write_snapshot(snap: Snapshot, folder: _Folder, name: str, mode: int) -> di
             spec.SetInfo(k, v)
         meta["children"] = list(snap.children)
         meta["properties"] = list(snap.properties)
+        meta["unchanged"] = list(snap.unchanged)  # not in the file: left as they are
     folder.write_new(name, layer.ExportToString().encode("utf-8"), mode)
     meta["file"] = name
     return meta
@@ -330,6 +331,7 @@ def _read_snapshot(folder: _Folder, meta: dict[str, Any]) -> Snapshot:
         snap.info = {k: spec.GetInfo(k) for k in spec.ListInfoKeys() if k not in _CHILD_FIELDS}
         snap.children = list(meta.get("children", []))
         snap.properties = list(meta.get("properties", []))
+        snap.unchanged = [str(n) for n in meta.get("unchanged", [])]
     return snap
 
 
