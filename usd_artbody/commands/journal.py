@@ -22,11 +22,34 @@ the same specs, id included.
 
 from __future__ import annotations
 
+import itertools
+import sys
+import weakref
 from dataclasses import dataclass, field
 
 from pxr import Sdf
 
 _CHILD_FIELDS = {"primChildren", "properties"}
+
+_shared: Sdf.Layer | None = None
+_numbers = itertools.count()
+
+
+def _shared_store() -> Sdf.Layer:
+    """The one anonymous layer holding every shallow snapshot's properties, each under its own
+    root prim ``/_sN`` (an anonymous layer each took ~3 KB before anything was in it, two per
+    command: most of a ``pose`` entry's memory)."""
+    global _shared
+    if _shared is None:
+        _shared = Sdf.Layer.CreateAnonymous("artbody-journal.usda")
+    return _shared
+
+
+def _release(path: Sdf.Path) -> None:
+    """Drop a collected snapshot's prim from the shared store."""
+    store = _shared
+    if store is not None and store.GetPrimAtPath(path) is not None:
+        del store.pseudoRoot.nameChildren[path.name]
 
 
 def _spec(layer: Sdf.Layer, path: Sdf.Path):
@@ -46,6 +69,9 @@ class Snapshot:
     info: dict = field(default_factory=dict)
     children: list[str] = field(default_factory=list)
     properties: list[str] = field(default_factory=list)
+    store_path: Sdf.Path | None = None
+    """Where in :attr:`store` the spec's copy is (None: at :attr:`path`, in a layer of its own;
+    shallow snapshots share :func:`_shared_store`)."""
     unchanged: list[str] = field(default_factory=list)
     """Properties (of :attr:`properties`) the command left as they were: not kept in
     :attr:`store` (the before and after copies would be equal), and left as they are by a
@@ -58,21 +84,44 @@ class Snapshot:
         snap = cls(path, deep, spec is not None)
         if spec is None:
             return snap
-        snap.store = Sdf.Layer.CreateAnonymous(".usda")
-        holder = path.GetParentPath() if deep else path
-        if holder != Sdf.Path.absoluteRootPath:
-            Sdf.CreatePrimInLayer(snap.store, holder)
         if deep:
+            snap.store = Sdf.Layer.CreateAnonymous(".usda")
+            if path.GetParentPath() != Sdf.Path.absoluteRootPath:
+                Sdf.CreatePrimInLayer(snap.store, path.GetParentPath())
             if not Sdf.CopySpec(layer, path, snap.store, path):
                 raise RuntimeError(f"journal: cannot copy {path}")
             return snap
-        snap.info = {k: spec.GetInfo(k) for k in spec.ListInfoKeys() if k not in _CHILD_FIELDS}
-        snap.children = [c.name for c in spec.nameChildren]
-        if path != Sdf.Path.absoluteRootPath:
+        # names interned: the same few dozen strings in every entry, not a copy each
+        snap.info = {
+            sys.intern(k): spec.GetInfo(k) for k in spec.ListInfoKeys() if k not in _CHILD_FIELDS
+        }
+        snap.children = [sys.intern(c.name) for c in spec.nameChildren]
+        if path != Sdf.Path.absoluteRootPath:  # the root's fields are all in info
+            snap.store = _shared_store()
+            snap.store_path = Sdf.Path(f"/_s{next(_numbers)}")
+            Sdf.CreatePrimInLayer(snap.store, snap.store_path)
+            weakref.finalize(snap, _release, snap.store_path)
             for prop in spec.properties:
-                snap.properties.append(prop.name)
-                Sdf.CopySpec(layer, prop.path, snap.store, prop.path)
+                snap.properties.append(sys.intern(prop.name))
+                Sdf.CopySpec(layer, prop.path, snap.store, snap.stored(prop.name))
         return snap
+
+    def stored(self, name: str) -> Sdf.Path:
+        """The path in :attr:`store` of property *name*'s copy."""
+        return (self.store_path or self.path).AppendProperty(name)
+
+    def copy_into(self, layer: Sdf.Layer) -> None:
+        """Write the stored specs into the empty *layer* at their own paths (the journal
+        files hold one snapshot each, at its own path)."""
+        if self.store is None:
+            return
+        if self.store_path is None:
+            layer.TransferContent(self.store)
+            return
+        Sdf.CreatePrimInLayer(layer, self.path)
+        for name in self.properties:
+            if name not in self.unchanged:
+                Sdf.CopySpec(self.store, self.stored(name), layer, self.path.AppendProperty(name))
 
     def restore(self, layer: Sdf.Layer) -> None:
         """Make the spec in *layer* what it was when the snapshot was taken."""
@@ -143,7 +192,7 @@ class Snapshot:
         for name in self.properties:
             prop_path = self.path.AppendProperty(name)
             if name not in keep:
-                Sdf.CopySpec(self.store, prop_path, layer, prop_path)
+                Sdf.CopySpec(self.store, self.stored(name), layer, prop_path)
             elif stash is not None:
                 Sdf.CopySpec(stash, prop_path, layer, prop_path)
 
@@ -188,21 +237,31 @@ def _same(a: dict | None, b: dict | None) -> bool:
 
 
 def _drop_unchanged(before: Snapshot, after: Snapshot) -> None:
-    """Leave out of both shallow copies of a prim the attributes equal in both."""
-    if before.deep or not (before.exists and after.exists) or before.store is None:
+    """Leave out of both shallow copies of a prim the attributes equal in both, and let the
+    two share what is equal (field values, property and child names)."""
+    if before.deep or not (before.exists and after.exists):
         return
-    if after.store is None or before.path == Sdf.Path.absoluteRootPath:
+    if after.info == before.info:
+        after.info = before.info
+    if after.children == before.children:
+        after.children = before.children
+    if before.store is None or after.store is None:
         return
-    b_prim, a_prim = before.store.GetPrimAtPath(before.path), after.store.GetPrimAtPath(after.path)
-    for name in [n for n in before.properties if n in set(after.properties)]:
+    b_prim = before.store.GetPrimAtPath(before.store_path or before.path)
+    a_prim = after.store.GetPrimAtPath(after.store_path or after.path)
+    both = set(after.properties)
+    unchanged = []
+    for name in [n for n in before.properties if n in both]:
         b_prop, a_prop = b_prim.properties.get(name), a_prim.properties.get(name)
         if b_prop is None or a_prop is None:
             continue
         if _same(_attribute_fields(b_prop), _attribute_fields(a_prop)):
             b_prim.RemoveProperty(b_prop)
             a_prim.RemoveProperty(a_prop)
-            before.unchanged.append(name)
-            after.unchanged.append(name)
+            unchanged.append(name)
+    before.unchanged = after.unchanged = unchanged
+    if after.properties == before.properties:
+        after.properties = before.properties
 
 
 @dataclass

@@ -298,8 +298,7 @@ def _write_snapshot(snap: Snapshot, folder: _Folder, name: str, mode: int) -> di
     if not snap.exists:
         return meta
     layer = Sdf.Layer.CreateAnonymous(".usda")
-    if snap.store is not None:
-        layer.TransferContent(snap.store)
+    snap.copy_into(layer)
     if not snap.deep:
         spec = _holder_spec(layer, snap.path)
         for k, v in snap.info.items():
