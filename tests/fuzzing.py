@@ -9,8 +9,12 @@ whose own layers are outside the count.
 
 from __future__ import annotations
 
+import os
+import random
 import shutil
 import signal
+import subprocess
+import sys
 import threading
 import time
 import tracemalloc
@@ -234,3 +238,169 @@ def mutate_script(
                 lines.insert(k, pick(NASTY_LINES).encode("utf-8"))
             data = bytearray(b"\n".join(lines))
     return bytes(data)
+
+
+# -- through the real CLI, one child process per input -------------------------------------------
+CLI_CHILD = "import sys\nfrom usd_artbody.frontends.cli import main\nsys.exit(main(sys.argv[1:]))\n"
+"""What each child runs: the console script's own entry point, ``cli.main(argv)``."""
+
+CLI_SECONDS = 30.0
+"""Wall-clock limit of one child (startup included: ~1 s for the imports on an idle core);
+a child still running then is killed and reported as a hang."""
+
+
+def mutate_bytes(data: bytes, rng: random.Random) -> bytes:
+    """One mutation of a file: a byte flipped, the rest cut, a run duplicated, a number
+    inserted or random bytes inserted."""
+    if not data:
+        return data
+    i = rng.randrange(len(data))
+    kind = rng.choice(["flip", "cut", "dup", "insert", "digits"])
+    if kind == "flip":
+        return data[:i] + bytes([data[i] ^ rng.randrange(1, 256)]) + data[i + 1 :]
+    if kind == "cut":
+        return data[:i]
+    if kind == "dup":
+        j = min(len(data), i + rng.randrange(1, 256))
+        return data[:j] + data[i:j] + data[j:]
+    if kind == "digits":
+        return data[:i] + str(rng.choice([-1, 0, 2**31, 10**9, 1e308])).encode() + data[i:]
+    return data[:i] + bytes(rng.randrange(256) for _ in range(rng.randrange(1, 9))) + data[i:]
+
+
+@dataclass(frozen=True)
+class CliSeed:
+    """A real input and the command that reads it: ``import`` (geometry), ``new`` (``--from``,
+    a skeleton) or ``run`` (an edit script on a human20 stage)."""
+
+    command: str
+    name: str
+    data: bytes
+
+
+def cli_seeds() -> list[CliSeed]:
+    """One or more real files for every reader of the format table, and the edit scripts."""
+    geometry = [
+        *sorted((DATA / "meshes").glob("*.obj")),
+        *sorted((DATA / "meshes").glob("*.stl")),
+        *sorted((DATA / "meshes").glob("*.ply")),
+        *sorted((DATA / "meshes").glob("*.off")),
+        DATA / "inventor" / "kits.iv",
+        DATA / "inventor" / "kits.bin.iv",
+        DATA / "gltf" / "SimpleSkin.gltf",
+        DATA / "gltf" / "RiggedSimple.glb",
+        DATA / "usd_sandbox" / "input" / "inside.usda",
+    ]
+    skeletons = [
+        *sorted((DATA / "bvh").glob("*.bvh")),
+        REPO / "usd_artbody" / "templates" / "human20.json",
+    ]
+    seeds = [CliSeed("import", p.name, p.read_bytes()) for p in geometry]
+    seeds += [CliSeed("new", p.name, p.read_bytes()) for p in skeletons]
+    seeds += [CliSeed("run", k, v.encode("utf-8")) for k, v in script_seeds().items()]
+    return seeds
+
+
+@dataclass
+class CliOutcome:
+    """One child: its exit status (None: killed at the limit), time, stderr, and the files
+    it left beside its input (the output included)."""
+
+    label: str
+    code: int | None
+    seconds: float
+    stderr: str
+    left: list[str]
+
+    def problem(self) -> str | None:
+        """What is wrong with this outcome, None when it is a clean success or a clean error:
+        exit 0 or 1, no traceback, no hang, and nothing written when it failed."""
+        if self.code is None:
+            return f"hang (killed after {self.seconds:.0f} s)"
+        if self.code not in (0, 1):
+            return f"exit {self.code}: {self.stderr[-400:]}"
+        if "Traceback (most recent call last)" in self.stderr:
+            return f"traceback: {self.stderr[-400:]}"
+        if self.code == 1 and self.left:
+            return f"failed but left {self.left}"
+        return None
+
+
+def human_stage(folder: Path) -> Path:
+    """A human20 body stage in *folder* (the stage the fuzzed scripts edit)."""
+    from usd_artbody.commands.journal_store import EditSession
+
+    session = EditSession.new(journal=False)
+    session.run("new-body", {"template": "human20"})
+    path = folder / "stage.usda"
+    session.stage.GetRootLayer().Export(str(path))
+    return path
+
+
+def run_cli_input(
+    seed: CliSeed, data: bytes, folder: Path, stage: Path, seconds: float = CLI_SECONDS
+) -> CliOutcome:
+    """Run *data* (mutated from *seed*) through ``cli.main`` in a child, in *folder* (empty
+    but for the script workspace), killed after *seconds*."""
+    folder.mkdir(parents=True, exist_ok=True)
+    suffix = ".artbody" if seed.command == "run" else Path(seed.name).suffix
+    src = folder / f"input{suffix}"
+    src.write_bytes(data)
+    out = folder / "out.usda"
+    if seed.command == "import":
+        argv = ["import", str(src), "-o", str(out)]
+    elif seed.command == "new":
+        argv = ["new", "--from", str(src), str(out)]
+    else:
+        shutil.copy(stage, folder / "stage.usda")
+        argv = ["run", str(folder / "stage.usda"), str(src), "-o", str(out)]
+    before = set(os.listdir(folder))
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", CLI_CHILD, *argv],
+            cwd=folder,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            timeout=seconds,
+        )
+        code: int | None = proc.returncode
+        stderr = proc.stderr.decode("utf-8", "replace")
+    except subprocess.TimeoutExpired as exc:  # subprocess.run has killed it
+        code, stderr = None, (exc.stderr or b"").decode("utf-8", "replace")
+    left = sorted(set(os.listdir(folder)) - before)
+    return CliOutcome(f"{seed.command} {seed.name}", code, time.perf_counter() - t0, stderr, left)
+
+
+def fuzz_cli(
+    count: int, seed: int = 0, workers: int = 2, seconds: float = CLI_SECONDS
+) -> list[CliOutcome]:
+    """*count* mutated inputs (seeds in turn, then random), *workers* children at a time."""
+    import tempfile
+    from concurrent.futures import ThreadPoolExecutor
+
+    rng = random.Random(seed)
+    seeds = cli_seeds()
+    jobs = []
+    for k in range(count):
+        s = seeds[k % len(seeds)] if k < len(seeds) else rng.choice(seeds)
+        if s.command == "run":
+            data = mutate_script(s.data.decode("utf-8"), rng.choice, rng.randint)
+        else:
+            data = mutate_bytes(s.data, rng)
+        jobs.append((k, s, data))
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        stage = human_stage(root)
+
+        def one(job: tuple[int, CliSeed, bytes]) -> CliOutcome:
+            k, s, data = job
+            folder = root / f"i{k}"
+            if s.command == "run":  # the scripts name in/..., beside them
+                script_workspace(folder)
+            return run_cli_input(s, data, folder, stage, seconds)
+
+        with ThreadPoolExecutor(workers) as pool:
+            return list(pool.map(one, jobs))

@@ -312,7 +312,11 @@ def _check_used(stage: Usd.Stage, folder: Path, source: str) -> None:
 
 def usd_error_text(exc: BaseException) -> str:
     """The human part of a pxr error ("... at line N in file F : 'what'") on one line."""
-    lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+    try:
+        text = str(exc)
+    except UnicodeDecodeError:  # USD quotes the file's bytes, which need not be UTF-8
+        text = "the file is not valid UTF-8 text"
+    lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
     for ln in lines:
         if " : " in ln:
             return ln.rsplit(" : ", 1)[1].strip().strip("'")
