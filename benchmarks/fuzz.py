@@ -5,8 +5,14 @@ size; for a script the input is the script and the stage it edits). Prints how m
 tried (each reader gets an equal share of the time), the slowest, and the largest peak memory
 per reader.
 
-Run:  python benchmarks/fuzz.py [--seconds 60] [--seed 0]
+With ``--cli`` it runs the inputs through the real entry point instead (``cli.main`` in a child
+process per input, ``--workers`` at a time, each killed after ``--limit`` seconds): every reader
+of the format table and edit scripts, each to exit 0 or 1 with no traceback, no hang and no
+output left on failure.
+
+Run:  python benchmarks/fuzz.py [--seconds 60] [--seed 0] [--cli [--workers 2] [--limit 30]]
 Last line:  RESULT fuzz inputs=<n> failures=<m> max_peak_mib=<p> max_bound_fraction=<f>
+            (--cli: RESULT fuzz_cli inputs=<n> failures=<m>)
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import sys
 import tempfile
 import time
 import tracemalloc
+from collections import Counter
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,31 +33,42 @@ DATA = REPO / "tests" / "data"
 sys.path.insert(0, str(REPO))
 
 from tests.fuzzing import (  # noqa: E402  (after the path is set)
+    CLI_SECONDS,
+    CliOutcome,
     ScriptRunner,
+    fuzz_cli,
     measure,
     memory_bound,
+    mutate_bytes,
     mutate_script,
     script_seeds,
     script_workspace,
 )
 from usd_artbody.errors import ArtBodyError  # noqa: E402
 
+mutate = mutate_bytes
 
-def mutate(data: bytes, rng: random.Random) -> bytes:
-    if not data:
-        return data
-    i = rng.randrange(len(data))
-    kind = rng.choice(["flip", "cut", "dup", "insert", "digits"])
-    if kind == "flip":
-        return data[:i] + bytes([data[i] ^ rng.randrange(1, 256)]) + data[i + 1 :]
-    if kind == "cut":
-        return data[:i]
-    if kind == "dup":
-        j = min(len(data), i + rng.randrange(1, 256))
-        return data[:j] + data[i:j] + data[j:]
-    if kind == "digits":
-        return data[:i] + str(rng.choice([-1, 0, 2**31, 10**9, 1e308])).encode() + data[i:]
-    return data[:i] + bytes(rng.randrange(256) for _ in range(rng.randrange(1, 9))) + data[i:]
+
+def main_cli(args: argparse.Namespace) -> None:
+    """``--cli``: mutated inputs through ``cli.main`` in child processes (``--workers`` at a
+    time, each killed after ``--limit`` seconds), batches until the time is spent."""
+    end = time.monotonic() + args.seconds
+    outcomes: list[CliOutcome] = []
+    batch = 0
+    while time.monotonic() < end:
+        seed = args.seed * 1000 + batch
+        outcomes += fuzz_cli(4 * args.workers, seed, args.workers, args.limit, in_turn=False)
+        batch += 1
+    bad = [o for o in outcomes if o.problem()]
+    for o in bad:
+        print(f"FAIL {o.label}: {o.problem()}")
+    codes = Counter("hang" if o.code is None else str(o.code) for o in outcomes)
+    slowest = max(outcomes, key=lambda o: o.seconds)
+    print(f"tried {len(outcomes)} inputs through the CLI in {args.seconds:g} s: {dict(codes)}")
+    print(f"slowest child {slowest.seconds:.1f} s ({slowest.label}), limit {args.limit:g} s")
+    print(f"RESULT fuzz_cli inputs={len(outcomes)} failures={len(bad)}")
+    if bad:
+        sys.exit(1)
 
 
 def readers():
@@ -84,9 +102,15 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="5 seconds")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--per-input", type=float, default=2.0, help="time bound per input (s)")
+    ap.add_argument("--cli", action="store_true", help="through cli.main, a child per input")
+    ap.add_argument("--workers", type=int, default=2, help="--cli: children at a time")
+    ap.add_argument("--limit", type=float, default=CLI_SECONDS, help="--cli: wall clock (s)")
     args = ap.parse_args()
     if args.quick:
         args.seconds = 5.0
+    if args.cli:
+        main_cli(args)
+        return
     rng = random.Random(args.seed)
     tried = failures = slow = heavy = 0
     counts: dict[str, int] = {}

@@ -375,9 +375,14 @@ def run_cli_input(
 
 
 def fuzz_cli(
-    count: int, seed: int = 0, workers: int = 2, seconds: float = CLI_SECONDS
+    count: int,
+    seed: int = 0,
+    workers: int = 2,
+    seconds: float = CLI_SECONDS,
+    in_turn: bool = True,
 ) -> list[CliOutcome]:
-    """*count* mutated inputs (seeds in turn, then random), *workers* children at a time."""
+    """*count* mutated inputs (of the seeds in turn, then at random; all at random without
+    *in_turn*), *workers* children at a time."""
     import tempfile
     from concurrent.futures import ThreadPoolExecutor
 
@@ -385,7 +390,7 @@ def fuzz_cli(
     seeds = cli_seeds()
     jobs = []
     for k in range(count):
-        s = seeds[k % len(seeds)] if k < len(seeds) else rng.choice(seeds)
+        s = seeds[k] if in_turn and k < len(seeds) else rng.choice(seeds)
         if s.command == "run":
             data = mutate_script(s.data.decode("utf-8"), rng.choice, rng.randint)
         else:
