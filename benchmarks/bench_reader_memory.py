@@ -229,6 +229,27 @@ CASES = (
 """Every format of :data:`usd_artbody.formats.table.FORMATS` (text and binary variants apart)."""
 
 
+STATED = {
+    "inventor": 8,
+    "obj": 14,
+    "stl-binary": 14,
+    "stl-ascii": 14,
+    "ply-binary": 10,
+    "ply-ascii": 20,
+    "off": 8,
+    "glb": 12,
+    "bvh": 26,
+    "usda": 30,
+    "skeleton-json": 220,
+}
+"""The multiple docs/reliability.md states per case: peak bytes (over the tiny input's) per
+byte of input, through ``artbody import``/``new --from``, about 1.5x the largest measured on
+1-16 MiB inputs (2026-12-17). A skeleton file's is per joint (~15 KB of stage a joint)."""
+
+MID_MIB = {"skeleton-json": 0.25}
+"""The mid size ``tests/test_reader_memory.py`` checks, where not 2 MiB."""
+
+
 @dataclass
 class Run:
     """One child run: its exit status, peak RSS (bytes) and wall time."""
@@ -262,18 +283,27 @@ def run_cli(case: Case, src: Path, out: Path, env: dict[str, str] | None = None)
     return Run(proc.returncode, usage.ru_maxrss * 1024, time.perf_counter() - t0, err)
 
 
+def generate(case: Case, path: Path, size: int) -> None:
+    """Write *case*'s input of about *size* bytes from a child process: Linux carries a
+    process's peak RSS across fork and exec, so a parent grown by building a large input would
+    lend the children its own peak."""
+    subprocess.run(
+        [sys.executable, __file__, "--generate", case.name, str(path), str(size)], check=True
+    )
+
+
 def measure_case(case: Case, sizes_mib: list[float], folder: Path) -> list[tuple[int, Run, float]]:
     """(input bytes, run, peak bytes per input byte) for each size; the baseline is a tiny
     input of the same format."""
     tiny = folder / f"tiny{case.suffix}"
-    case.generate(tiny, 2000)
+    generate(case, tiny, 2000)
     base = min((run_cli(case, tiny, folder / "o.usda") for _ in range(2)), key=lambda r: r.peak)
     if base.status != 0:
         raise SystemExit(f"{case.name}: tiny input failed: {base.stderr}")
     rows = []
     for mib in sizes_mib:
         src = folder / f"in{case.suffix}"
-        case.generate(src, int(mib * MIB))
+        generate(case, src, int(mib * MIB))
         size = src.stat().st_size
         r = run_cli(case, src, folder / "o.usda")
         if r.status != 0:
@@ -284,6 +314,10 @@ def measure_case(case: Case, sizes_mib: list[float], folder: Path) -> list[tuple
 
 
 def main() -> None:
+    if sys.argv[1:2] == ["--generate"]:
+        name, path, size = sys.argv[2:5]
+        next(c for c in CASES if c.name == name).generate(Path(path), int(size))
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="sizes 1 and 4 MiB")
     ap.add_argument("--sizes", default="1,4,16", help="input sizes in MiB")
