@@ -359,7 +359,8 @@ def _joint(
     joints.append(BvhJoint(name, parent, np.zeros(3), (), None, kw_line))
     have_offset = have_channels = False
     while True:
-        if toks.peek() is None or toks.peek()[0] == "MOTION":
+        ahead = toks.peek()
+        if ahead is None or ahead[0] == "MOTION":
             raise toks.fail(
                 f"unbalanced braces: the '{{' of joint {name} is never closed", open_line, name
             )
@@ -406,7 +407,8 @@ def _end_site(toks: _Tokens, name: str, line: int) -> np.ndarray:
     open_line = line
     offset = None
     while True:
-        if toks.peek() is None or toks.peek()[0] == "MOTION":
+        ahead = toks.peek()
+        if ahead is None or ahead[0] == "MOTION":
             raise toks.fail(
                 "unbalanced braces: the '{' of the End Site is never closed", open_line, node
             )
@@ -587,7 +589,7 @@ def dumps_bvh(bvh: BvhFile, precision: int = 6) -> str:
     """
     n = len(bvh.joints)
     kids: list[list[int]] = [[] for _ in range(n)]
-    roots = []
+    roots: list[int] = []
     for i, j in enumerate(bvh.joints):
         (kids[j.parent] if j.parent >= 0 else roots).append(i)
     out: list[str] = ["HIERARCHY"]

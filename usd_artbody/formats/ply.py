@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -224,7 +225,8 @@ def _ply_binary(
             out[element.name] = {p.name: np.zeros(0) for p in props}
             continue
         # fixed layout: list lengths taken from the first row, verified for all rows
-        fields, sizes, pos, ok = [], {}, offset, True
+        fields: list[tuple[str, Any] | tuple[str, Any, tuple[int]]] = []
+        sizes, pos, ok = {}, offset, True
         for p in props:
             if p.count_dtype is None:
                 fields.append((p.name, order + p.dtype.str[1:]))

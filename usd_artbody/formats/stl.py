@@ -136,7 +136,7 @@ def _ascii_stl(text: str, source: str) -> list[FaceSet]:
             FaceSet(
                 name=solid_name or stem_name(source),
                 points=np.array(solid_points, dtype=np.float64),
-                face_vertex_counts=solid_counts,
+                face_vertex_counts=np.asarray(solid_counts, dtype=np.int32),
                 face_vertex_indices=np.arange(len(solid_points)),
                 source_file=source,
                 node_path=f"solid[{k}]",
