@@ -60,7 +60,11 @@ def serial_loop(recipe, out: Path) -> dict[str, str]:
         script.write_text("\n".join(s.format_map(values) for s in task.steps) + "\n")
         stage = folder / task.stage.format_map(values)
         cmd = [sys.executable, "-m", "usd_artbody.frontends.cli", "run", str(stage), str(script)]
-        proc = subprocess.run([*cmd, "-o", str(stage), "--no-journal"], capture_output=True)
+        # The inputs live in the library, not beside the script: the user's command line lets
+        # the script read them, as batch's recipe does for its own inputs.
+        proc = subprocess.run(
+            [*cmd, "-o", str(stage), "--no-journal", "--allow-outside"], capture_output=True
+        )
         status[task.name] = "ok" if proc.returncode == 0 else "failed"
     return status
 

@@ -142,7 +142,7 @@ def test_blender_deforms_like_pixar_bake(case: str, smooth: bool, tmp_path: Path
     exported = Usd.Stage.Open(str(skel))
     assert UsdGeom.GetStageUpAxis(exported) == "Y"
     # The demo is in centimetres: Blender's points equal the stage's unscaled numbers.
-    assert UsdGeom.GetStageMetersPerUnit(exported) == (0.01 if case == "demo" else 1.0)
+    assert UsdGeom.GetStageMetersPerUnit(exported) == 0.01  # both bodies are in centimetres
     (skeleton,) = [p for p in exported.Traverse() if p.IsA(UsdSkel.Skeleton)]
     joints = UsdSkel.Skeleton(skeleton).GetJointsAttr().Get()
     frames = ([rest] if rest is not None else []) + posed

@@ -149,11 +149,11 @@ def test_blender_deforms_our_gltf_like_our_lbs(
     up: str, mpu: float, smooth: bool, tmp_path: Path
 ) -> None:
     stage_path = write_bound_human(tmp_path)
-    if (up, mpu) != ("Y", 1.0):  # the same stage read as Z up, centimetres
-        layer = Sdf.Layer.FindOrOpen(str(stage_path))
-        layer.pseudoRoot.SetInfo("upAxis", up)
-        layer.pseudoRoot.SetInfo("metersPerUnit", mpu)
-        layer.Save()
+    # The same stage read as Y up in metres, or as Z up in centimetres.
+    layer = Sdf.Layer.FindOrOpen(str(stage_path))
+    layer.pseudoRoot.SetInfo("upAxis", up)
+    layer.pseudoRoot.SetInfo("metersPerUnit", mpu)
+    layer.Save()
     glb = tmp_path / "human.glb"
     r = run_cli("export-gltf", stage_path, "-o", glb, *(["--smooth"] if smooth else []))
     assert r.code == 0, r.err

@@ -76,12 +76,16 @@ def run_steps(task: Task, out: Path, steps: list[dict[str, Any]]) -> dict[str, A
     to *steps* (kept when a step fails); the row's binding and check fields. Raises what the
     failing step raised as a :class:`StepFailed`."""
     from usd_artbody.commands.journal_store import EditSession
+    from usd_artbody.commands.registry import PathConfinement
     from usd_artbody.frontends.script import parse_words, read_lines, run_parsed
 
     values = task.values(out)
     stage_path = out / task.stage.format_map(values)
     found: dict[str, Any] = {}
     session = EditSession.new(stage_path, journal=task.journal)
+    # The folders the user named: the recipe's (its inputs are relative to it), the input's
+    # own, and the output folder; a step reads and writes nowhere else.
+    confine = PathConfinement.of(task.source, task.input, stage_path, Path(task.outdir) / "_")
     try:
         for k, step in enumerate(task.steps, 1):
             text = step.format_map(values)
@@ -90,7 +94,7 @@ def run_steps(task: Task, out: Path, steps: list[dict[str, Any]]) -> dict[str, A
             steps.append(row)
             for sl in read_lines(text, f"step {k}"):
                 try:
-                    result = run_parsed(session, parse_words(sl.words))
+                    result = run_parsed(session, parse_words(sl.words), confine=confine)
                 except Exception as exc:
                     row["seconds"] = round(time.perf_counter() - start, 4)
                     raise StepFailed(k, exc) from exc
