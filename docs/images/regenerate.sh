@@ -56,6 +56,29 @@ artbody ik reach.usda --effector l_wrist --target 35 155 195 --root l_shoulder -
     --in-place
 artbody render reach.usda --time 84 --view three-quarter --size 480 -o "$IMAGES/guide_reach.png"
 
+# The demo's physics export dropped as a ragdoll in MuJoCo (its own venv), three time codes.
+python "$REPO/examples/ragdoll/ragdoll.py" demo
+for t in 0 20 48; do
+  artbody render demo/demo_ragdoll.usda --time "$t" --view three-quarter --size 320 -o "r$t.png"
+done
+python - "$IMAGES/ragdoll.png" <<'PY'
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.image as im
+import matplotlib.pyplot as plt
+
+fig, axes = plt.subplots(1, 3, figsize=(9.6, 3.4), dpi=100)
+for ax, t in zip(axes, (0, 20, 48)):
+    ax.imshow(im.imread(f"r{t}.png"))
+    ax.set_axis_off()
+    ax.set_title(f"time code {t}", fontsize=9)
+plt.tight_layout()
+plt.savefig(sys.argv[1])
+PY
+
 # The browser editor before and after its end-to-end edits (headless chromium, Playwright):
 # the test writes "$IMAGES/editor_before.png" and "$IMAGES/editor_after.png".
 ARTBODY_EDITOR_SHOTS="$IMAGES" python -m pytest -q -p no:cacheprovider \
