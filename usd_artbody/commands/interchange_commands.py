@@ -13,6 +13,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
+import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.commands.registry import Param, Result, command
@@ -28,10 +29,27 @@ DEFAULT_TCPS = 24.0
 
 @command(
     "import-rig",
-    "bring a rigged glTF/GLB in as it is: skeleton, skinned meshes with the artist's weights "
-    "(a smooth skin, no re-binding) and its animation clips as keys",
+    "bring a rigged glTF/GLB (or a MakeHuman OBJ + .mhskel + .mhw) in as it is: skeleton, "
+    "skinned meshes with the artist's weights (a smooth skin, no re-binding) and its animation "
+    "clips as keys",
     [
-        Param("rig", "path", "the glTF/GLB file", positional=True, required=True, metavar="RIG"),
+        Param(
+            "rig",
+            "path",
+            "the glTF/GLB file, or a MakeHuman OBJ (base.obj's vertex order) with --skeleton "
+            "and --weights",
+            positional=True,
+            required=True,
+            metavar="RIG",
+        ),
+        Param("skeleton", "path", "with an OBJ: the MakeHuman skeleton (.mhskel)"),
+        Param("weights", "path", "with an OBJ: the MakeHuman weights (.mhw)"),
+        Param(
+            "influences",
+            "int",
+            "with an OBJ: keep each vertex's N heaviest weights, renormalised (default: all the "
+            ".mhw gives; 4 fits glTF's JOINTS_0 alone)",
+        ),
         Param("clip", "str", "import only this animation, its time 0 at the stage's start"),
         Param("name", "name", "body prim name (default: the file name)"),
         Param(
@@ -47,20 +65,54 @@ DEFAULT_TCPS = 24.0
     "the body's transform), the skinned meshes with their JOINTS_0/WEIGHTS_0 as the body's "
     "smooth skin, and the animations as keys at their key times (--clip NAME: that clip at "
     "the stage's start; else all, one after another, their ranges in customLayerData "
-    f"'{CLIPS_KEY}')",
+    f"'{CLIPS_KEY}'). A MakeHuman OBJ (base.obj's vertex order) with --skeleton X.mhskel "
+    "--weights X.mhw: the body from the .mhskel's bones (joints on the OBJ's vertices, real "
+    "tails), the OBJ's mesh as the smooth skin with the .mhw's weights per vertex (every "
+    "influence the file gives, renormalised to sum 1; --influences N keeps the N heaviest, "
+    "4 as glTF's JOINTS_0 and most engines carry them), in MakeHuman's decimetres, Y up",
 )
-def import_rig(ctx, rig, clip, name, time_codes_per_second, allow_outside) -> Result:
+def import_rig(
+    ctx,
+    rig,
+    skeleton,
+    weights,
+    influences,
+    clip,
+    name,
+    time_codes_per_second,
+    allow_outside,
+) -> Result:
     from usd_artbody.formats.gltf.rig import SIZE_LIMITS, read_rig, write_usdskel
     from usd_artbody.model import schema as S
     from usd_artbody.stage.authoring import set_stage_metadata
     from usd_artbody.stage.usdskel import import_usdskel, write_smooth_skin
 
-    if Path(rig).suffix.lower() not in (".gltf", ".glb"):
-        raise CommandError(f"import-rig reads glTF (.gltf, .glb), not {rig}")
+    suffix = Path(rig).suffix.lower()
+    if suffix not in (".gltf", ".glb", ".obj"):
+        raise CommandError(
+            f"import-rig reads glTF (.gltf, .glb) or a MakeHuman OBJ (.obj), not {rig}"
+        )
     if not Path(rig).is_file():
         raise CommandError(f"{rig}: no such file")
+    if suffix == ".obj":
+        if not skeleton or not weights:
+            raise CommandError(
+                f"{rig}: an OBJ is a MakeHuman rig only with --skeleton X.mhskel and "
+                "--weights X.mhw"
+            )
+    elif skeleton or weights or influences is not None:
+        raise CommandError(
+            f"{rig}: --skeleton, --weights and --influences are for a MakeHuman OBJ; a glTF "
+            "carries its own"
+        )
     if any(True for _ in ctx.stage.Traverse()):
         raise CommandError("import-rig makes a new stage: the stage is not empty")
+    if suffix == ".obj":
+        if clip or time_codes_per_second:
+            raise CommandError(
+                f"{rig}: a MakeHuman OBJ has no clips (--clip, --time-codes-per-second)"
+            )
+        return _import_makehuman(ctx, rig, skeleton, weights, influences, name)
     data = read_rig(rig, clip, bool(allow_outside))
     lo, hi = SIZE_LIMITS
     if not lo <= data.size <= hi:
@@ -109,6 +161,73 @@ def import_rig(ctx, rig, clip, name, time_codes_per_second, allow_outside) -> Re
             "meshes": [str(p) for p in paths],
             "clips": {k: list(v) for k, v in data.ranges.items()},
             "time_codes_per_second": tcps,
+        },
+    )
+
+
+def _import_makehuman(ctx, obj, skeleton, weights, influences, name) -> Result:
+    """import-rig's MakeHuman door: the .mhskel's body and the OBJ as its smooth skin with the
+    .mhw's weights (see :mod:`usd_artbody.formats.makehuman`)."""
+    from usd_artbody.formats import makehuman as mh
+    from usd_artbody.kinematics.rig import Rig
+    from usd_artbody.model.body_build import build_body
+    from usd_artbody.stage.authoring import set_stage_metadata
+    from usd_artbody.stage.usdskel import ImportedSkel, SkinnedMesh, write_smooth_skin
+
+    for path, ext in ((skeleton, ".mhskel"), (weights, ".mhw")):
+        if Path(path).suffix.lower() != ext:
+            raise CommandError(f"{path}: expected a MakeHuman {ext} file")
+        if not Path(path).is_file():
+            raise CommandError(f"{path}: no such file")
+    if influences is not None and int(influences) < 1:
+        raise CommandError("--influences must be at least 1")
+    vertices = mh.obj_vertices(obj)
+    counts, corners = mh.obj_faces(obj)
+    if len(counts) == 0:
+        raise CommandError(f"{obj}: the OBJ has no faces")
+    body_name = name or names.body_name(obj)
+    spec = mh.read_mhskel(skeleton, vertices, body_name)
+    stage = ctx.stage
+    ctx.touch(Sdf.Path.absoluteRootPath)
+    ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
+    body = build_body(stage, spec)
+    rig = Rig.from_body(body)
+    dense = mh.read_mhw(weights, list(rig.names), len(vertices))
+    used = np.unique(corners)
+    unweighted = used[dense[used].sum(axis=1) <= 0]
+    if len(unweighted):
+        raise CommandError(
+            f"{weights}: {len(unweighted)} of {obj}'s {len(used)} used vertices (first "
+            f"{int(unweighted[0])}) have no weight; the OBJ has {len(vertices)} vertices: is "
+            "it MakeHuman's base mesh in its vertex order?"
+        )
+    ji, jw = mh.top_influences(dense[used], None if influences is None else int(influences))
+    bind = rig.fk(rig.rest_dofs(), space="body")  # the rest pose is the bind pose
+    mesh = SkinnedMesh(
+        names.body_name(obj, "Skin"),
+        vertices[used],
+        counts,
+        np.searchsorted(used, corners),
+        ji,
+        jw,
+    )
+    set_stage_metadata(
+        stage,
+        default_prim=body_name,
+        up_axis=spec.up_axis,
+        meters_per_unit=spec.meters_per_unit,
+    )
+    (path,) = write_smooth_skin(stage, ImportedSkel(body, bind, [mesh], []))
+    return Result(
+        f"imported MakeHuman rig {body.path}: {rig.count} joints from {Path(skeleton).name}, "
+        f"the skin {path} ({len(used)} points, up to {ji.shape[1]} of {Path(weights).name}'s "
+        f"weights each) (MakeHuman: Y up, decimetres)",
+        {
+            "body": str(body.path),
+            "joints": rig.count,
+            "meshes": [str(path)],
+            "influences": int(ji.shape[1]),
+            "clips": {},
         },
     )
 

@@ -73,20 +73,40 @@ def obj_vertices(path: str | os.PathLike[str]) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
-def obj_used_vertices(path: str | os.PathLike[str]) -> np.ndarray:
-    """Sorted file indices (0-based) of the vertices an OBJ's faces use: the order in which
-    :func:`usd_artbody.formats.obj.load_obj` keeps a single-group file's points."""
+def obj_faces(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Every ``f`` statement of an OBJ file, all groups as one mesh: (F,) corner counts and the
+    corners' 0-based file vertex indices (negative OBJ indices resolved)."""
     p = Path(path)
-    used: list[int] = []
+    try:
+        lines = p.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError as exc:
+        raise InputError(f"cannot read the OBJ file ({exc.strerror})", str(p)) from None
+    counts: list[int] = []
+    corners: list[int] = []
     count = 0
-    for line in p.read_text(encoding="utf-8", errors="replace").splitlines():
+    for n, line in enumerate(lines, 1):
         if line.startswith("v "):
             count += 1
         elif line.startswith("f "):
-            for tok in line.split()[1:]:
-                i = int(tok.split("/")[0])
-                used.append(i - 1 if i > 0 else count + i)
-    return np.unique(np.array(used, dtype=np.int64))
+            toks = line.split()[1:]
+            try:
+                ids = [int(tok.split("/")[0]) for tok in toks]
+            except ValueError:
+                raise InputError(f"bad face {line.strip()!r}", str(p), f"line {n}") from None
+            ids = [i - 1 if i > 0 else count + i for i in ids]
+            if len(ids) < 3 or min(ids) < 0 or max(ids) >= count:
+                raise InputError(
+                    f"bad face {line.strip()!r} ({count} vertices so far)", str(p), f"line {n}"
+                )
+            counts.append(len(ids))
+            corners.extend(ids)
+    return np.array(counts, dtype=np.int64), np.array(corners, dtype=np.int64)
+
+
+def obj_used_vertices(path: str | os.PathLike[str]) -> np.ndarray:
+    """Sorted file indices (0-based) of the vertices an OBJ's faces use: the order in which
+    :func:`usd_artbody.formats.obj.load_obj` keeps a single-group file's points."""
+    return np.unique(obj_faces(path)[1])
 
 
 def joint_name(bone: str) -> str:
@@ -269,3 +289,20 @@ def read_weights(path: str | os.PathLike[str], *, allow_outside: bool = False) -
     names = [joint_name(b) for b in bones]
     w = read_mhw(path, names, len(obj_vertices(obj)))
     return MakeHumanWeights(str(path), str(obj), names, w)
+
+
+def top_influences(weights: np.ndarray, k: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per-row influences of a dense (V x J) weight matrix: the *k* largest weights of each row
+    (default: as many as the most influenced row has, so nothing is dropped), heaviest first,
+    renormalised to sum 1; unused slots are joint 0 with weight 0. Returns (V, k) joint
+    indices and (V, k) float64 weights. A row without weight is an error of the caller's."""
+    w = np.asarray(weights, dtype=np.float64)
+    if k is None:
+        k = max(1, int((w > 0).sum(axis=1).max(initial=0)))
+    k = min(k, w.shape[1])
+    order = np.argsort(-w, axis=1, kind="stable")[:, :k]
+    jw = np.take_along_axis(w, order, axis=1)
+    jw = np.where(jw > 0, jw, 0.0)
+    order = np.where(jw > 0, order, 0)
+    jw /= jw.sum(axis=1, keepdims=True)
+    return order.astype(np.int64), jw
