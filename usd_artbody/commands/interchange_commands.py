@@ -17,7 +17,7 @@ import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, Vt
 
 from usd_artbody.commands.registry import Param, Result, command
-from usd_artbody.errors import CommandError
+from usd_artbody.errors import CommandError, InputError
 from usd_artbody.formats import names
 from usd_artbody.formats.gltf.reader import GltfWarning
 
@@ -186,13 +186,16 @@ def _import_makehuman(ctx, obj, skeleton, weights, influences, name) -> Result:
     if len(counts) == 0:
         raise CommandError(f"{obj}: the OBJ has no faces")
     body_name = name or names.body_name(obj)
-    spec = mh.read_mhskel(skeleton, vertices, body_name)
-    stage = ctx.stage
-    ctx.touch(Sdf.Path.absoluteRootPath)
-    ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
-    body = build_body(stage, spec)
-    rig = Rig.from_body(body)
-    dense = mh.read_mhw(weights, list(rig.names), len(vertices))
+    where = f"{obj} ({len(vertices)} vertices)"
+    try:
+        spec = mh.read_mhskel(skeleton, vertices, body_name)
+    except InputError as exc:
+        raise CommandError(f"{where}: {exc}") from None
+    spec_names = [j.name for j in spec.joints]
+    try:
+        dense = mh.read_mhw(weights, spec_names, len(vertices))
+    except InputError as exc:
+        raise CommandError(f"{where}: {exc}") from None
     used = np.unique(corners)
     unweighted = used[dense[used].sum(axis=1) <= 0]
     if len(unweighted):
@@ -201,7 +204,15 @@ def _import_makehuman(ctx, obj, skeleton, weights, influences, name) -> Result:
             f"{int(unweighted[0])}) have no weight; the OBJ has {len(vertices)} vertices: is "
             "it MakeHuman's base mesh in its vertex order?"
         )
-    ji, jw = mh.top_influences(dense[used], None if influences is None else int(influences))
+    stage = ctx.stage  # every input checked: author
+    ctx.touch(Sdf.Path.absoluteRootPath)
+    ctx.touch(Sdf.Path.absoluteRootPath.AppendChild(body_name), deep=True)
+    body = build_body(stage, spec)
+    rig = Rig.from_body(body)
+    columns = [spec_names.index(n) for n in rig.names]  # rig (depth-first) order
+    ji, jw = mh.top_influences(
+        dense[used][:, columns], None if influences is None else int(influences)
+    )
     bind = rig.fk(rig.rest_dofs(), space="body")  # the rest pose is the bind pose
     mesh = SkinnedMesh(
         names.body_name(obj, "Skin"),
