@@ -42,13 +42,16 @@ DEFAULT_TCPS = 24.0
             required=True,
             metavar="RIG",
         ),
-        Param("skeleton", "path", "with an OBJ: the MakeHuman skeleton (.mhskel)"),
-        Param("weights", "path", "with an OBJ: the MakeHuman weights (.mhw)"),
+        Param(
+            "skeleton", "path", "with an OBJ: the MakeHuman skeleton (.mhskel)", metavar="X.mhskel"
+        ),
+        Param("weights", "path", "with an OBJ: the MakeHuman weights (.mhw)", metavar="X.mhw"),
         Param(
             "influences",
             "int",
             "with an OBJ: keep each vertex's N heaviest weights, renormalised (default: all the "
             ".mhw gives; 4 fits glTF's JOINTS_0 alone)",
+            metavar="N",
         ),
         Param("clip", "str", "import only this animation, its time 0 at the stage's start"),
         Param("name", "name", "body prim name (default: the file name)"),
