@@ -202,6 +202,22 @@ def gen_skeleton_json(path: Path, target: int) -> None:
     path.write_text(json.dumps(doc))
 
 
+def gen_mhskel(path: Path, target: int) -> None:
+    """A MakeHuman skeleton of chains of 10 bones filling *target*, each joint the mean of
+    two vertices of a small base mesh written beside it (``<stem>.obj``, MakeHuman's rule)."""
+    n = max(2, target // 230)
+    joints: dict[str, list[int]] = {}
+    bones: dict[str, dict[str, object]] = {}
+    for k in range(n):
+        joints[f"b{k}____head"] = [2 * k, 2 * k + 1]
+        joints[f"b{k}____tail"] = [2 * k + 1, 2 * k + 2]
+        parent = None if k == 0 else ("b0" if k % 10 == 1 else f"b{k - 1}")
+        bones[f"b{k}"] = {"head": f"b{k}____head", "tail": f"b{k}____tail", "parent": parent}
+    path.write_text(json.dumps({"name": "chain", "version": 110, "bones": bones, "joints": joints}))
+    verts = "".join(f"v {k * 1e-3:.4f} {(k % 20) * 0.05:.4f} 0\n" for k in range(2 * n + 1))
+    path.with_suffix(".obj").write_text(verts + "f 1 2 3\n")
+
+
 @dataclass(frozen=True)
 class Case:
     """One reader and how to feed it: the table's format, a generator, the CLI command."""
@@ -225,6 +241,7 @@ CASES = (
     Case("bvh", "bvh", ".bvh", gen_bvh, "new"),
     Case("usda", "usd", ".usda", gen_usda, "import"),
     Case("skeleton-json", "skeleton_json", ".json", gen_skeleton_json, "new"),
+    Case("mhskel", "makehuman", ".mhskel", gen_mhskel, "new"),
 )
 """Every format of :data:`usd_artbody.formats.table.FORMATS` (text and binary variants apart)."""
 
@@ -241,12 +258,13 @@ STATED = {
     "bvh": 26,
     "usda": 30,
     "skeleton-json": 220,
+    "mhskel": 145,
 }
 """The multiple docs/reliability.md states per case: peak bytes (over the tiny input's) per
 byte of input, through ``artbody import``/``new --from``, about 1.5x the largest measured on
 1-16 MiB inputs (2026-12-17). A skeleton file's is per joint (~15 KB of stage a joint)."""
 
-MID_MIB = {"skeleton-json": 0.25}
+MID_MIB = {"skeleton-json": 0.25, "mhskel": 0.25}
 """The mid size ``tests/test_reader_memory.py`` checks, where not 2 MiB."""
 
 

@@ -276,6 +276,9 @@ class CliSeed:
     command: str
     name: str
     data: bytes
+    companions: tuple[tuple[str, bytes], ...] = ()
+    """Files written beside the input, ``{stem}`` in a name being the input's stem (a
+    MakeHuman skeleton reads its base mesh, ``<stem>.obj``, from beside it)."""
 
 
 def cli_seeds() -> list[CliSeed]:
@@ -297,6 +300,15 @@ def cli_seeds() -> list[CliSeed]:
     ]
     seeds = [CliSeed("import", p.name, p.read_bytes()) for p in geometry]
     seeds += [CliSeed("new", p.name, p.read_bytes()) for p in skeletons]
+    mh = DATA / "makehuman"
+    seeds.append(
+        CliSeed(
+            "new",
+            "default.mhskel",
+            (mh / "default.mhskel").read_bytes(),
+            (("{stem}.obj", (mh / "makehuman_body.obj").read_bytes()),),
+        )
+    )
     seeds += [CliSeed("run", k, v.encode("utf-8")) for k, v in script_seeds().items()]
     return seeds
 
@@ -346,6 +358,8 @@ def run_cli_input(
     suffix = ".artbody" if seed.command == "run" else Path(seed.name).suffix
     src = folder / f"input{suffix}"
     src.write_bytes(data)
+    for name, blob in seed.companions:
+        (folder / name.replace("{stem}", src.stem)).write_bytes(blob)
     out = folder / "out.usda"
     if seed.command == "import":
         argv = ["import", str(src), "-o", str(out)]
