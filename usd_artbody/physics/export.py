@@ -22,15 +22,14 @@ from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdPhysics, Vt
 
 from usd_artbody.errors import StageError
 from usd_artbody.formats.names import prim_names
-from usd_artbody.formats.usd.meshes import implicit_shape
 from usd_artbody.kinematics.rig import Rig
 from usd_artbody.kinematics.rotations import matrix_to_quat, quat_mul
-from usd_artbody.model import schema as S
 from usd_artbody.model.body import Body, Joint
 from usd_artbody.model.faceset import fan_triangles
 from usd_artbody.physics import mass_properties as mp
 from usd_artbody.physics.joint_mapping import AlignedDof, aligned_dofs, q_align, stacked_order
 from usd_artbody.stage.authoring import prepend_api_schema, prim_spec, save_layer, set_attr
+from usd_artbody.stage.bound_pieces import bound_pieces
 
 WATER_DENSITY = 1000.0  # kg/m³
 DEFAULT_BODY_RADIUS_M = 0.03  # a joint without geometry: a water sphere of 3 cm radius
@@ -134,33 +133,9 @@ def _where(stage: Usd.Stage) -> str:
 def _collect_pieces(stage: Usd.Stage, body: Body, rig: Rig) -> list[list[_Piece]]:
     """Every bound Gprim, grouped by the joint it hangs under, its points in that joint's
     frame (any transform between joint and mesh applied)."""
-    index = {p: i for i, p in enumerate(rig.paths)}
     out: list[list[_Piece]] = [[] for _ in range(rig.count)]
-    smooth = body.path.AppendChild(S.SMOOTH_SKIN)
-    cache = UsdGeom.XformCache()
-    for prim in Usd.PrimRange(body.prim):
-        if not prim.IsA(UsdGeom.Gprim) or prim.GetPath().HasPrefix(smooth):
-            continue
-        parent = prim.GetParent()
-        while parent and str(parent.GetPath()) not in index and parent != body.prim:
-            parent = parent.GetParent()
-        if not parent or parent == body.prim:
-            continue
-        if prim.IsA(UsdGeom.Mesh):
-            mesh = UsdGeom.Mesh(prim)
-            pts = np.asarray(mesh.GetPointsAttr().Get() or [], dtype=np.float64).reshape(-1, 3)
-            counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get() or [], dtype=np.int64)
-            idx = np.asarray(mesh.GetFaceVertexIndicesAttr().Get() or [], dtype=np.int64)
-        elif prim.GetTypeName() in ("Cube", "Sphere", "Cylinder", "Cone"):
-            pts, counts, idx, _ = implicit_shape(prim)
-        else:
-            continue
-        rel = np.array(cache.ComputeRelativeTransform(prim, parent)[0]).T
-        pts = pts @ rel[:3, :3].T + rel[:3, 3]
-        color = UsdGeom.Gprim(prim).GetDisplayColorAttr().Get()
-        out[index[str(parent.GetPath())]].append(
-            _Piece(str(prim.GetPath()), prim.GetName(), pts, counts, idx, color)
-        )
+    for p in bound_pieces(body, rig):
+        out[p.joint].append(_Piece(p.path, p.name, p.points, p.counts, p.indices, p.color))
     return out
 
 

@@ -30,7 +30,6 @@ from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdSkel, UsdUtils, Vt
 from usd_artbody.binding.skinning import smooth_weights
 from usd_artbody.errors import ArtBodyError
 from usd_artbody.formats.names import prim_names as unique_names
-from usd_artbody.formats.usd.meshes import implicit_shape
 from usd_artbody.kinematics.rig import Rig, read_local
 from usd_artbody.kinematics.rotations import rigid_matrix
 from usd_artbody.model import schema as S
@@ -66,36 +65,14 @@ def _animated_times(stage: Usd.Stage, rig: Rig) -> list[float]:
 
 def _skin_meshes(stage: Usd.Stage, body: Body, rig: Rig):
     """(name, points in body space at rest, counts, indices, joint index, colour) per mesh."""
-    index = {p: i for i, p in enumerate(rig.paths)}
+    from usd_artbody.stage.bound_pieces import bound_pieces
+
     world = rig.fk(rig.rest_dofs(), space="body")
     out = []
-    smooth = body.path.AppendChild(S.SMOOTH_SKIN)
-    for prim in Usd.PrimRange(body.prim):
-        if not prim.IsA(UsdGeom.Gprim) or prim.GetPath().HasPrefix(smooth):
-            continue
-        parent = prim.GetParent()
-        while parent and str(parent.GetPath()) not in index and parent != body.prim:
-            parent = parent.GetParent()
-        if not parent or parent == body.prim:
-            continue
-        j = index[str(parent.GetPath())]
-        if prim.IsA(UsdGeom.Mesh):
-            mesh = UsdGeom.Mesh(prim)
-            pts = np.asarray(mesh.GetPointsAttr().Get(), dtype=np.float64)
-            counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get())
-            idx = np.asarray(mesh.GetFaceVertexIndicesAttr().Get())
-        elif prim.GetTypeName() in ("Cube", "Sphere", "Cylinder", "Cone"):
-            # Tessellated in the prim's own space, like a Mesh's points: its transform is
-            # applied once, by ``rel`` below.
-            pts, counts, idx, _ = implicit_shape(prim)
-        else:
-            continue
-        # Points relative to the joint (plus any xform between joint and mesh) -> body space.
-        rel = np.array(UsdGeom.XformCache().ComputeRelativeTransform(prim, parent)[0]).T
-        m = world[j] @ rel
-        body_pts = pts @ m[:3, :3].T + m[:3, 3]
-        dc = UsdGeom.Gprim(prim).GetDisplayColorAttr().Get()
-        out.append((prim.GetName(), body_pts, counts, idx, j, dc))
+    for piece in bound_pieces(body, rig):
+        m = world[piece.joint]
+        body_pts = piece.points @ m[:3, :3].T + m[:3, 3]
+        out.append((piece.name, body_pts, piece.counts, piece.indices, piece.joint, piece.color))
     return out
 
 
