@@ -25,6 +25,7 @@ import argparse
 import sys
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 from pxr import Usd
@@ -37,45 +38,11 @@ from usd_artbody.kinematics.rotations import quat_to_euler
 from usd_artbody.model.body_build import build_body
 from usd_artbody.model.skeleton_spec import from_json
 
-# The 7-DOF chain of tests/test_ik.py.
-ARM7 = {
-    "name": "Arm7",
-    "joints": [
-        {
-            "name": "shoulder",
-            "parent": None,
-            "type": "ball",
-            "position": [0, 0, 0],
-            "limits": [[-90, 90], [-80, 80], [-90, 90]],
-        },
-        {
-            "name": "elbow",
-            "parent": "shoulder",
-            "type": "revolute",
-            "axis": "Y",
-            "position": [0.3, 0, 0.02],
-            "limits": [[-150, 0]],
-        },
-        {
-            "name": "wrist",
-            "parent": "elbow",
-            "type": "universal",
-            "axis": "Y",
-            "position": [0.55, 0, 0],
-            "limits": [[-70, 70], [-40, 40]],
-        },
-        {
-            "name": "hand",
-            "parent": "wrist",
-            "type": "revolute",
-            "axis": "Z",
-            "position": [0.65, 0, 0],
-            "tail": [0.75, 0, 0],
-            "limits": [[-45, 45]],
-        },
-    ],
-}
-HAND = 3
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.helpers import ARM7, ARM7_HAND
+
+# The 7-DOF chain of tests/test_ik.py, from the tests' one helper module.
+HAND = ARM7_HAND
 
 
 def ikpy_chain(rig: Rig, solver: IKSolver):

@@ -10,6 +10,9 @@ from __future__ import annotations
 import contextlib
 import copy
 import io
+import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -202,3 +205,17 @@ def write_bound_human(folder: Path) -> Path:
     ed.stage.SetEndTimeCode(3)
     ed.stage.Save()
     return path
+
+
+def run_blender_script(script: str, src: Path, frames: list[int], tmp_path: Path) -> dict:
+    """Run a bpy *script* (argv: SRC OUT.json FRAMES) in a child Python, so Blender's process
+    state never leaks into the tests; its JSON results."""
+    out = tmp_path / (src.stem + "_blender.json")
+    r = subprocess.run(
+        [sys.executable, "-c", script, str(src), str(out), ",".join(map(str, frames))],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr[-4000:]
+    return json.loads(out.read_text())

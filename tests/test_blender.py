@@ -19,17 +19,14 @@ of the extent.
 from __future__ import annotations
 
 import importlib.util
-import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom, UsdSkel
 
-from tests.helpers import run_cli, write_bound_human
+from tests.helpers import run_blender_script, run_cli, write_bound_human
 
 # find_spec locates bpy without importing it into this (pxr) process.
 pytestmark = pytest.mark.skipif(
@@ -80,15 +77,7 @@ with open(out, "w") as fh:
 
 
 def _blender_import(skel: Path, frames: list[int], tmp_path: Path) -> dict:
-    out = tmp_path / (skel.stem + "_blender.json")
-    r = subprocess.run(
-        [sys.executable, "-c", BLENDER_SCRIPT, str(skel), str(out), ",".join(map(str, frames))],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert r.returncode == 0, r.stderr[-4000:]
-    return json.loads(out.read_text())
+    return run_blender_script(BLENDER_SCRIPT, skel, frames, tmp_path)
 
 
 def _world_points(stage: Usd.Stage, time: float) -> dict[str, np.ndarray]:

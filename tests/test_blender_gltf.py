@@ -23,9 +23,6 @@ matrices): 1e-5 x the model's extent, while the posed frames move points by over
 from __future__ import annotations
 
 import importlib.util
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +30,7 @@ import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel
 from scipy.spatial import cKDTree
 
-from tests.helpers import BOUND_HUMAN_POSES, run_cli, write_bound_human
+from tests.helpers import BOUND_HUMAN_POSES, run_blender_script, run_cli, write_bound_human
 from usd_artbody.stage.render import gather
 
 pytestmark = pytest.mark.skipif(
@@ -90,15 +87,7 @@ os._exit(0)
 
 
 def _blender(glb: Path, frames: list[int], tmp_path: Path) -> dict:
-    out = tmp_path / (glb.stem + "_blender.json")
-    r = subprocess.run(
-        [sys.executable, "-c", BLENDER_SCRIPT, str(glb), str(out), ",".join(map(str, frames))],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert r.returncode == 0, r.stderr[-4000:]
-    return json.loads(out.read_text())
+    return run_blender_script(BLENDER_SCRIPT, glb, frames, tmp_path)
 
 
 def _to_blender(up: str, mpu: float) -> np.ndarray:
